@@ -1,0 +1,108 @@
+"""The constant-curvature plant of Sec. V-A: q = c(q*), x = f_cc(q). Instant, no dynamics.
+
+This is the paper's own simulation and the reference the MuJoCo twin is validated against. It
+satisfies :class:`learning.plant.Plant` structurally.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from bha_twin._checks import as_array
+from bha_twin.geometry import N_BELLOWS, BHAGeometry
+from bha_twin.kinematics import forward
+from bha_twin.ranges import ActuationRanges
+from learning.plant import Observation
+
+
+class CCPlant:
+    """Kinematic BHA: commands are projected onto the actuation ranges, the effector is f_cc(q).
+
+    Args:
+        geometry: kinematic parameters (default: the calibrated BHA).
+        ranges: actuation ranges Q (default: the packaged ``models/ranges.json``).
+        q_noise_std: std of Gaussian noise on the measured lengths [m] (0 = exact).
+        x_noise_std: std of Gaussian noise on the measured effector position [m].
+        seed: seed of the noise generator.
+        sample_period: nominal time per sample [s] (5 Hz on the robot, Sec. IV-A).
+    """
+
+    def __init__(
+        self,
+        geometry: BHAGeometry | None = None,
+        ranges: ActuationRanges | None = None,
+        q_noise_std: float = 0.0,
+        x_noise_std: float = 0.0,
+        seed: int = 0,
+        sample_period: float = 0.2,
+    ) -> None:
+        for name, value in (("q_noise_std", q_noise_std), ("x_noise_std", x_noise_std)):
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name}: must be finite and >= 0, got {value}")
+        if not np.isfinite(sample_period) or sample_period <= 0:
+            raise ValueError(f"sample_period: must be > 0 s, got {sample_period}")
+        self.geometry = geometry or BHAGeometry()
+        self.ranges = ranges or ActuationRanges.load()
+        self.q_noise_std = float(q_noise_std)
+        self.x_noise_std = float(x_noise_std)
+        self.sample_period = float(sample_period)
+        self.q_home: NDArray[np.float64] = self.ranges.project(self.geometry.q_home)
+        self._rng = np.random.default_rng(seed)
+        self.t = 0.0
+        self.q_true = self.q_home.copy()
+
+    def _observe(self, q_star: ArrayLike) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """Execute (N, 9) commands: (q_measured, x_measured, q_true, saturated (N,))."""
+        q_star = as_array(q_star, "q_star", N_BELLOWS)
+        q = self.ranges.project(q_star)
+        saturated = np.any(np.abs(q - q_star) > 1e-12, axis=-1)
+        x = forward(q, self.geometry)
+        q_meas, x_meas = q, x
+        if self.q_noise_std > 0:
+            q_meas = q + self._rng.normal(0.0, self.q_noise_std, q.shape)
+        if self.x_noise_std > 0:
+            x_meas = x + self._rng.normal(0.0, self.x_noise_std, x.shape)
+        return q_meas, x_meas, q, saturated
+
+    def _single(self, q_star: ArrayLike, dt: float) -> Observation:
+        q_star = as_array(q_star, "q_star", N_BELLOWS)
+        if q_star.shape != (N_BELLOWS,):
+            raise ValueError(f"q_star: expected shape ({N_BELLOWS},), got {q_star.shape}")
+        q, x, q_true, sat = self._observe(q_star)
+        self.t += dt
+        self.q_true = q_true
+        return Observation(q=q, x=x, t=self.t, saturated=bool(sat), extra={"q_true": q_true, "q_star": q_star})
+
+    def reset(self) -> Observation:
+        """Back to the home posture at t = 0."""
+        self.t = 0.0
+        return self._single(self.q_home, 0.0)
+
+    def step(self, q_star: ArrayLike) -> Observation:
+        """Command q* (9,) [m] for one sample period."""
+        return self._single(q_star, self.sample_period)
+
+    def settle(self, q_star: ArrayLike, seconds: float = 20.0) -> Observation:
+        """Hold q* for ``seconds``; the CC plant is instant, so this is :meth:`step` with more time."""
+        if not np.isfinite(seconds) or seconds < 0:
+            raise ValueError(f"seconds: must be finite and >= 0, got {seconds}")
+        return self._single(q_star, float(seconds))
+
+    def settle_many(self, q_star: ArrayLike, seconds: float = 20.0) -> tuple[NDArray, NDArray, NDArray]:
+        """Batch :meth:`settle` for independent postures, as an evaluation does.
+
+        Args:
+            q_star: (N, 9) commands [m].
+        Returns:
+            q (N, 9) measured lengths, x (N, 3) measured effector, saturated (N,) bool. The plant
+            state is left as after the last posture.
+        """
+        q_star = as_array(q_star, "q_star", N_BELLOWS)
+        if q_star.ndim != 2:
+            raise ValueError(f"q_star: expected shape (N, {N_BELLOWS}), got {q_star.shape}")
+        q, x, q_true, sat = self._observe(q_star)
+        if len(q_star):
+            self.q_true = q_true[-1]
+        self.t += float(seconds) * len(q_star)
+        return q, x, sat

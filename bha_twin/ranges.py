@@ -1,0 +1,267 @@
+"""Actuation-range model of Sec. V-A: Q = Q1 x Q2 x Q3, each Qi the convex hull of the 8 lengths a
+segment takes at the min/max pressure combinations.
+
+The range data lives in one file, ``models/ranges.json`` (pressures and measured lengths per
+segment). ``python -m bha_twin.ranges --provisional`` writes the provisional estimate from the
+paper; the twin's own measurement replaces it (see models/README.md for the current source).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import ConvexHull, QhullError
+
+from bha_twin._checks import as_array
+from bha_twin.geometry import BELLOWS_PER_SEGMENT, N_BELLOWS, N_SEGMENTS, BHAGeometry
+
+# Row order of the 8 min/max pressure combinations; 1 = the segment's maximum pressure.
+COMBINATIONS = np.array(
+    [[0, 0, 0], [0, 0, 1], [0, 1, 0], [1, 0, 0], [0, 1, 1], [1, 0, 1], [1, 1, 0], [1, 1, 1]], dtype=float
+)
+
+# Table I "before" of the paper (segment 3 at 0 / 1.2 bar) [m]: rows (000),(001),(010),(100),(111).
+TABLE1_BEFORE = {
+    (0, 0, 0): (0.1825, 0.1873, 0.1834),
+    (0, 0, 1): (0.1727, 0.1782, 0.2513),
+    (0, 1, 0): (0.1748, 0.2681, 0.1749),
+    (1, 0, 0): (0.2545, 0.1757, 0.1760),
+    (1, 1, 1): (0.2476, 0.2647, 0.2338),
+}
+# Table I "after" (after the 5-hour learning experiments) [m], same rows.
+TABLE1_AFTER = {
+    (0, 0, 0): (0.1839, 0.1870, 0.1859),
+    (0, 0, 1): (0.1750, 0.1783, 0.2581),
+    (0, 1, 0): (0.1754, 0.2709, 0.1744),
+    (1, 0, 0): (0.2615, 0.1761, 0.1771),
+    (1, 1, 1): (0.2538, 0.2654, 0.2388),
+}
+
+_TOL = 1e-12  # [m] slack of the half-space test; far below any physical length resolution
+
+
+def ranges_path() -> Path:
+    """Path of the packaged range data file ``models/ranges.json``."""
+    return Path(str(resources.files("models").joinpath("ranges.json")))
+
+
+@dataclass(frozen=True)
+class SegmentHull:
+    """Convex hull of one segment's reachable lengths, as half-spaces, edges and vertices.
+
+    Attributes:
+        vertices: (V, 3) hull vertices [m].
+        normals: (F, 3) unit outward facet normals; offsets: (F,) so that inside <=> n.l <= offset.
+        edge_a, edge_b: (E, 3) endpoints of the hull's (triangulated) edges [m].
+    """
+
+    vertices: NDArray[np.float64]
+    normals: NDArray[np.float64]
+    offsets: NDArray[np.float64]
+    edge_a: NDArray[np.float64]
+    edge_b: NDArray[np.float64]
+
+    @classmethod
+    def from_points(cls, points: ArrayLike, name: str = "points") -> "SegmentHull":
+        """Hull of (N >= 4, 3) length combinations [m]; raises ValueError if they span no volume."""
+        pts = as_array(points, name, 3)
+        if pts.ndim != 2 or pts.shape[0] < 4:
+            raise ValueError(f"{name}: need at least 4 points of shape (N, 3), got {pts.shape}")
+        try:
+            hull = ConvexHull(pts)
+        except QhullError as exc:
+            raise ValueError(f"{name}: the length combinations span no 3-D volume ({exc.args[0].splitlines()[0]})") from None
+        normals, offsets = hull.equations[:, :3], -hull.equations[:, 3]
+        edges = set()
+        for simplex in hull.simplices:
+            for a, b in ((0, 1), (1, 2), (0, 2)):
+                edges.add(tuple(sorted((simplex[a], simplex[b]))))
+        e = np.array(sorted(edges))
+        return cls(pts[hull.vertices], normals, offsets, pts[e[:, 0]], pts[e[:, 1]])
+
+    def contains(self, l: NDArray[np.float64], tol: float = 1e-9) -> NDArray[np.bool_]:
+        """(..., 3) lengths -> (...,) True where inside (with ``tol`` [m] slack)."""
+        return np.all(l @ self.normals.T <= self.offsets + tol, axis=-1)
+
+    def project(self, l: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Exact Euclidean nearest point of the hull; (N, 3) -> (N, 3), inside points unchanged.
+
+        The nearest point of a convex polytope lies in the relative interior of a facet, an edge or
+        a vertex: take the plane projections that land inside the hull and the clamped projections
+        onto every edge (which cover the vertices), and keep the nearest candidate.
+        """
+        inside = self.contains(l, tol=_TOL)
+        out = l.copy()
+        if inside.all():
+            return out
+        p = l[~inside]
+        # Facet candidates: (P, F, 3)
+        dist = p @ self.normals.T - self.offsets
+        cand_f = p[:, None, :] - dist[..., None] * self.normals[None]
+        feasible = np.all(cand_f @ self.normals.T <= self.offsets + 1e-10, axis=-1)
+        d_f = np.where(feasible, np.sum((cand_f - p[:, None, :]) ** 2, -1), np.inf)
+        # Edge candidates: (P, E, 3)
+        ab = self.edge_b - self.edge_a
+        s = np.clip(np.einsum("pei,ei->pe", p[:, None, :] - self.edge_a[None], ab) / np.sum(ab**2, -1), 0.0, 1.0)
+        cand_e = self.edge_a[None] + s[..., None] * ab[None]
+        d_e = np.sum((cand_e - p[:, None, :]) ** 2, -1)
+        cand = np.concatenate([cand_f, cand_e], axis=1)
+        best = np.argmin(np.concatenate([d_f, d_e], axis=1), axis=1)
+        out[~inside] = cand[np.arange(len(p)), best]
+        return out
+
+
+@dataclass(frozen=True)
+class ActuationRanges:
+    """Q = Q1 x Q2 x Q3 (Sec. V-A).
+
+    Attributes:
+        pressures: (3, 8, 3) pressure combinations per segment [bar].
+        lengths: (3, 8, 3) steady-state lengths at those pressures [m].
+        source: where the lengths come from (provenance, written into the data file).
+    """
+
+    pressures: NDArray[np.float64]
+    lengths: NDArray[np.float64]
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        lengths = as_array(self.lengths, "lengths", 3)
+        if lengths.shape[0] != N_SEGMENTS or lengths.ndim != 3:
+            raise ValueError(f"lengths: expected shape ({N_SEGMENTS}, 8, 3), got {lengths.shape}")
+        if np.any(lengths <= 0):
+            raise ValueError("lengths: must be > 0 m")
+        object.__setattr__(self, "lengths", lengths)
+        object.__setattr__(self, "pressures", as_array(self.pressures, "pressures", 3))
+        object.__setattr__(
+            self, "_hulls", tuple(SegmentHull.from_points(lengths[i], f"lengths[segment {i + 1}]") for i in range(N_SEGMENTS))
+        )
+
+    @property
+    def hulls(self) -> tuple[SegmentHull, SegmentHull, SegmentHull]:
+        return self._hulls  # type: ignore[attr-defined]
+
+    @classmethod
+    def load(cls, path: str | Path | None = None) -> "ActuationRanges":
+        """Read a range data file (default: the packaged ``models/ranges.json``)."""
+        path = ranges_path() if path is None else Path(path)
+        try:
+            data = json.loads(path.read_text())
+            segs = data["segments"]
+            pressures = [s["pressure_bar"] for s in segs]
+            lengths = [s["length_m"] for s in segs]
+        except FileNotFoundError:
+            raise ValueError(f"range data file not found: {path}") from None
+        except (json.JSONDecodeError, KeyError, TypeError) as exc:
+            raise ValueError(f"range data file {path} is malformed: {exc!r}") from None
+        return cls(np.array(pressures, dtype=float), np.array(lengths, dtype=float), data.get("source", ""))
+
+    def to_json(self, command: str) -> str:
+        """Serialise in the range data file format; ``command`` records how it was produced."""
+        return json.dumps(
+            {
+                "source": self.source,
+                "command": command,
+                "combination_order": COMBINATIONS.astype(int).tolist(),
+                "segments": [
+                    {"pressure_bar": self.pressures[i].tolist(), "length_m": np.round(self.lengths[i], 7).tolist()}
+                    for i in range(N_SEGMENTS)
+                ],
+            },
+            indent=1,
+        )
+
+    def contains(self, q: ArrayLike) -> NDArray[np.bool_]:
+        """(..., 9) lengths [m] -> (...,) True where q is in Q."""
+        q = as_array(q, "q", N_BELLOWS)
+        segs = q.reshape(q.shape[:-1] + (N_SEGMENTS, BELLOWS_PER_SEGMENT))
+        return np.all(np.stack([h.contains(segs[..., i, :]) for i, h in enumerate(self.hulls)], -1), -1)
+
+    def project(self, q_star: ArrayLike) -> NDArray[np.float64]:
+        """c(q*) of Sec. V-A: the Euclidean nearest point of Q, (..., 9) -> (..., 9) [m].
+
+        Q is a product of per-segment sets, so the nearest point is the per-segment nearest point.
+        """
+        q = as_array(q_star, "q_star", N_BELLOWS)
+        flat = q.reshape(-1, N_SEGMENTS, BELLOWS_PER_SEGMENT)
+        out = np.stack([h.project(flat[:, i, :]) for i, h in enumerate(self.hulls)], axis=1)
+        return out.reshape(q.shape)
+
+    def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Per-bellow min and max length over the hull vertices, each (9,) [m]."""
+        return self.lengths.min(axis=1).reshape(-1), self.lengths.max(axis=1).reshape(-1)
+
+    def sample(self, n: int, rng: np.random.Generator) -> NDArray[np.float64]:
+        """n postures drawn uniformly from Q (rejection sampling in the bounding box), (n, 9) [m]."""
+        lo, hi = self.bounds()
+        out = np.empty((0, N_BELLOWS))
+        while len(out) < n:
+            cand = rng.uniform(lo, hi, size=(max(4 * n, 64), N_BELLOWS))
+            out = np.concatenate([out, cand[self.contains(cand)]])
+        return out[:n]
+
+
+def provisional_ranges(geometry: BHAGeometry = BHAGeometry()) -> ActuationRanges:
+    """The paper-based provisional estimate (before the twin measures its own ranges).
+
+    Segment 3: the 5 published rows of Table I "before". The 3 unpublished two-bellow rows are
+    filled by multilinear interpolation in the pressures with equal pairwise interaction and no
+    three-way interaction: l(S) = l0 + sum_{j in S} D_j + r/3, where D_j are the single-bellow
+    changes and r = l(111) - (l0 + D1 + D2 + D3) the measured non-additivity.
+    Segments 1, 2: no table is published; we take segment 3's table (same bellow type) with the
+    three bellows' values averaged per role (pressurised / not), removing segment 3's individual
+    wear, which the paper attributes to use (Sec. II-C).
+    """
+    l0 = np.array(TABLE1_BEFORE[(0, 0, 0)])
+    D = [np.array(TABLE1_BEFORE[tuple(int(j == k) for j in range(3))]) - l0 for k in range(3)]
+    r = np.array(TABLE1_BEFORE[(1, 1, 1)]) - (l0 + D[0] + D[1] + D[2])
+    seg3 = []
+    for combo in COMBINATIONS.astype(int):
+        key = tuple(int(c) for c in combo)
+        if key in TABLE1_BEFORE:
+            seg3.append(TABLE1_BEFORE[key])
+        else:
+            seg3.append(l0 + sum(D[j] for j in range(3) if combo[j]) + r / 3.0)
+    seg3 = np.array(seg3)
+    # Role-averaged table: entry (combo, bellow) depends only on whether that bellow is pressurised
+    # and how many are; average over all entries of the same role.
+    sym = np.empty_like(seg3)
+    for i, combo in enumerate(COMBINATIONS):
+        n = int(combo.sum())
+        for b in range(3):
+            same = [(k, c) for k, cmb in enumerate(COMBINATIONS) for c in range(3) if cmb.sum() == n and cmb[c] == combo[b]]
+            sym[i, b] = np.mean([seg3[k, c] for k, c in same])
+    pmax = np.array(geometry.pressure_max)
+    pressures = np.stack([COMBINATIONS * pmax[i] for i in range(N_SEGMENTS)])
+    return ActuationRanges(
+        pressures,
+        np.stack([sym, sym, seg3]),
+        source="provisional: segment 3 = Table I 'before' (3 two-bellow rows interpolated); "
+        "segments 1-2 = segment 3 role-averaged (bha_twin.ranges.provisional_ranges)",
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="Write the range data file models/ranges.json.")
+    parser.add_argument("--provisional", action="store_true", help="write the paper-based provisional estimate")
+    parser.add_argument("--out", type=Path, default=None, help="output path (default: the packaged file)")
+    args = parser.parse_args(argv)
+    if not args.provisional:
+        parser.error("nothing to do: pass --provisional (the twin's measurement: `bha validate table1 --plant twin --write-ranges`)")
+    out = args.out or ranges_path()
+    text = provisional_ranges().to_json("python -m bha_twin.ranges --provisional")
+    from bha_twin.io import atomic_write_text
+
+    atomic_write_text(out, text + "\n")
+    print(out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

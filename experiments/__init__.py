@@ -1,0 +1,1 @@
+"""Runnable experiments and the ``bha`` command line; each experiment writes a results folder."""

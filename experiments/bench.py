@@ -1,0 +1,61 @@
+"""Speed benchmarks (`bha bench NAME --json`): throughputs and real-time factors, not tests."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+
+def _best_rate(fn: Callable[[], Any], items: int, repeats: int = 5) -> float:
+    """Items per second of the fastest of ``repeats`` runs (the least disturbed by the machine)."""
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return items / best
+
+
+def bench_cc() -> dict[str, float]:
+    """CC forward kinematics on 10^5 postures and range projection throughput."""
+    from bha_twin.kinematics import forward
+    from bha_twin.ranges import ActuationRanges
+
+    rng = np.random.default_rng(0)
+    q = rng.normal(0.225, 0.02, size=(100_000, 9))
+    ranges = ActuationRanges.load()
+    qp = rng.uniform(0.15, 0.30, size=(20_000, 9))  # mostly outside Q: the expensive case
+    return {
+        "forward_per_s": _best_rate(lambda: forward(q), len(q)),
+        "project_per_s": _best_rate(lambda: ranges.project(qp), len(qp)),
+        "project_outside_fraction": float(1.0 - ranges.contains(qp).mean()),
+    }
+
+
+# name -> "module:function"; resolved lazily so a benchmark's imports cost nothing to the others.
+BENCHES: dict[str, str] = {
+    "cc": "experiments.bench:bench_cc",
+    "twin": "experiments.bench_twin:bench_twin",
+    "learner": "experiments.bench_learner:bench_learner",
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("name", choices=sorted(BENCHES), help="what to benchmark")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    module, func = BENCHES[args.name].split(":")
+    result = getattr(importlib.import_module(module), func)()
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for key, value in result.items():
+            print(f"{key:>28}: {value}")
+    return 0
