@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from bha_twin._checks import as_array
 from bha_twin.geometry import N_BELLOWS, BHAGeometry
 from bha_twin.kinematics import forward
+from bha_twin.nonstationary import IDENTITY, PlantCondition
 from bha_twin.ranges import ActuationRanges
 from learning.plant import Observation
 
@@ -42,25 +43,50 @@ class CCPlant:
                 raise ValueError(f"{name}: must be finite and >= 0, got {value}")
         if not np.isfinite(sample_period) or sample_period <= 0:
             raise ValueError(f"sample_period: must be > 0 s, got {sample_period}")
-        self.geometry = geometry or BHAGeometry()
-        self.ranges = ranges or ActuationRanges.load()
+        self.base_geometry = geometry or BHAGeometry()
+        self.base_ranges = ranges or ActuationRanges.load()
         self.q_noise_std = float(q_noise_std)
         self.x_noise_std = float(x_noise_std)
         self.sample_period = float(sample_period)
-        self.q_home: NDArray[np.float64] = self.ranges.project(self.geometry.q_home)
         self._rng = np.random.default_rng(seed)
+        self.set_condition(IDENTITY)
         self.t = 0.0
         self.q_true = self.q_home.copy()
+
+    def set_condition(self, condition: PlantCondition) -> None:
+        """Apply a nonstationary condition (Sec. V-B, V-C) to the kinematics, ranges and sensors.
+
+        Growth scales the geometry and the range data by gamma; narrowing scales each bellow's
+        range about its centre (an affine map of the hull's vertices, so the hull of the mapped
+        vertices is the mapped hull); drift maps commands and readings through d and d^-1.
+        """
+        if getattr(self, "_condition_key", None) == condition.key():
+            return
+        self.condition = condition
+        self._condition_key = condition.key()
+        self.geometry = self.base_geometry.scaled(condition.gamma) if condition.gamma != 1.0 else self.base_geometry
+        if condition.gamma == 1.0 and np.all(condition.range_scale == 1.0):
+            self.ranges = self.base_ranges
+        else:
+            lengths = condition.gamma * self.base_ranges.lengths
+            lo, hi = lengths.min(axis=1, keepdims=True), lengths.max(axis=1, keepdims=True)
+            centre = 0.5 * (lo + hi)
+            lengths = centre + condition.range_scale.reshape(3, 1, 3) * (lengths - centre)
+            self.ranges = ActuationRanges(self.base_ranges.pressures, lengths, self.base_ranges.source)
+        # The home command: the stretched home posture of the current body, inside its ranges.
+        self.q_home: NDArray[np.float64] = condition.drift(self.ranges.project(self.geometry.q_home))
 
     def _observe(self, q_star: ArrayLike) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Execute (N, 9) commands: (q_measured, x_measured, q_true, saturated (N,))."""
         q_star = as_array(q_star, "q_star", N_BELLOWS)
-        q = self.ranges.project(q_star)
-        saturated = np.any(np.abs(q - q_star) > 1e-12, axis=-1)
+        cond = self.condition
+        q_cmd = cond.undrift(q_star)  # the true lengths the command asks for (identity without drift)
+        q = self.ranges.project(q_cmd)
+        saturated = np.any(np.abs(q - q_cmd) > 1e-12, axis=-1)
         x = forward(q, self.geometry)
-        q_meas, x_meas = q, x
+        q_meas, x_meas = cond.drift(q), x
         if self.q_noise_std > 0:
-            q_meas = q + self._rng.normal(0.0, self.q_noise_std, q.shape)
+            q_meas = q_meas + self._rng.normal(0.0, self.q_noise_std, q.shape)
         if self.x_noise_std > 0:
             x_meas = x + self._rng.normal(0.0, self.x_noise_std, x.shape)
         return q_meas, x_meas, q, saturated
