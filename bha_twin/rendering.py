@@ -1,0 +1,156 @@
+"""Offscreen rendering with no display: frames of a MuJoCo scene with markers, and mp4 videos.
+
+The OpenGL backend must be chosen before ``mujoco`` is first imported (MuJoCo and PyOpenGL read
+``MUJOCO_GL`` / ``PYOPENGL_PLATFORM`` at import), so :func:`select_gl_backend` probes candidates in a
+subprocess: EGL first, OSMesa as fallback, and a clear error when neither works.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+BACKENDS = ("egl", "osmesa")
+_PROBE = "import mujoco; c = mujoco.GLContext(16, 16); c.make_current(); c.free(); print('ok')"
+
+
+def _probe(backend: str) -> str | None:
+    """None if ``backend`` can make an offscreen context, else the reason it cannot."""
+    env = {**os.environ, "MUJOCO_GL": backend, "PYOPENGL_PLATFORM": backend}
+    try:
+        out = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True, timeout=120)
+    except subprocess.TimeoutExpired:
+        return "timed out"
+    if out.returncode == 0 and out.stdout.strip().endswith("ok"):
+        return None
+    lines = (out.stderr or out.stdout).strip().splitlines()
+    return lines[-1] if lines else f"exit code {out.returncode}"
+
+
+def select_gl_backend() -> str:
+    """Choose and export the offscreen OpenGL backend; returns its name.
+
+    A backend already set in ``MUJOCO_GL`` is respected. Otherwise EGL, then OSMesa, are probed.
+
+    Raises:
+        RuntimeError: no backend works, with each backend's failure.
+    """
+    if os.environ.get("MUJOCO_GL"):
+        return os.environ["MUJOCO_GL"]
+    if "mujoco" in sys.modules:
+        raise RuntimeError("select_gl_backend() must run before mujoco is imported (MUJOCO_GL is read at import)")
+    failures = {}
+    for backend in BACKENDS:
+        reason = _probe(backend)
+        if reason is None:
+            os.environ["MUJOCO_GL"] = backend
+            os.environ["PYOPENGL_PLATFORM"] = backend
+            return backend
+        failures[backend] = reason
+    detail = "; ".join(f"{k}: {v}" for k, v in failures.items())
+    raise RuntimeError(
+        f"no offscreen OpenGL backend works ({detail}). Install Mesa's EGL (Debian: libegl1 libegl-mesa0) "
+        "or OSMesa (libosmesa6), or set MUJOCO_GL yourself."
+    )
+
+
+@dataclass(frozen=True)
+class Marker:
+    """A sphere drawn into a frame (target, reached point, trail point)."""
+
+    pos: NDArray[np.float64]  # (3,) [m]
+    rgba: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 1.0)
+    radius: float = 0.01  # [m]
+
+
+TARGET_RGBA = (0.85, 0.1, 0.1, 1.0)  # targets red, as Fig. 7 right
+REACHED_RGBA = (0.1, 0.25, 0.9, 1.0)  # reached points blue
+TRAIL_RGBA = (0.2, 0.7, 0.2, 0.6)
+
+
+class OffscreenRenderer:
+    """Renders RGB frames of a model's cameras, with extra marker spheres.
+
+    Args:
+        model: a compiled ``mujoco.MjModel`` (its offscreen buffer must be >= width x height).
+        width, height: image size [px].
+    """
+
+    def __init__(self, model, width: int = 640, height: int = 480) -> None:
+        import mujoco
+
+        if width > model.vis.global_.offwidth or height > model.vis.global_.offheight:
+            raise ValueError(
+                f"width/height: {width}x{height} exceeds the model's offscreen buffer "
+                f"{model.vis.global_.offwidth}x{model.vis.global_.offheight} (visual/global offwidth, offheight)"
+            )
+        self._mujoco = mujoco
+        self.model = model
+        self._renderer = mujoco.Renderer(model, height=height, width=width)
+
+    def frame(
+        self, data, camera: str | int = -1, markers: Iterable[Marker] = (), hidden_groups: Sequence[int] = ()
+    ) -> NDArray[np.uint8]:
+        """(height, width, 3) uint8 image of ``data`` seen from ``camera`` (name, id, -1 = free).
+
+        ``hidden_groups``: geom groups not to draw (e.g. to see what the trunk's geoms contribute).
+        """
+        mj = self._mujoco
+        if isinstance(camera, str) and mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_CAMERA, camera) < 0:
+            raise ValueError(f"camera: the model has no camera named {camera!r}")
+        option = mj.MjvOption()
+        for g in hidden_groups:
+            option.geomgroup[g] = 0
+        self._renderer.update_scene(data, camera=camera, scene_option=option)
+        scene = self._renderer.scene
+        for m in markers:
+            if scene.ngeom >= scene.maxgeom:
+                break  # the scene buffer is full: draw what fits
+            mj.mjv_initGeom(
+                scene.geoms[scene.ngeom],
+                mj.mjtGeom.mjGEOM_SPHERE,
+                np.array([m.radius, 0.0, 0.0]),
+                np.asarray(m.pos, dtype=np.float64),
+                np.eye(3).ravel(),
+                np.asarray(m.rgba, dtype=np.float32),
+            )
+            scene.ngeom += 1
+        return self._renderer.render().copy()
+
+    def close(self) -> None:
+        self._renderer.close()
+
+    def __enter__(self) -> "OffscreenRenderer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def write_video(path: str | Path, frames: Sequence[ArrayLike] | Iterable[ArrayLike], fps: float = 20.0) -> Path:
+    """Write RGB frames (H, W, 3) uint8 to an mp4 with imageio-ffmpeg's bundled ffmpeg (no system ffmpeg).
+
+    Written to a temporary name first and renamed, so an interrupted run leaves no broken video.
+    """
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    n = 0
+    with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8) as writer:
+        for frame in frames:
+            writer.append_data(np.asarray(frame, dtype=np.uint8))
+            n += 1
+    if n == 0:
+        tmp.unlink(missing_ok=True)
+        raise ValueError("frames: no frames to write")
+    os.replace(tmp, path)
+    return path

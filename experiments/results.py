@@ -1,0 +1,76 @@
+"""Results folders: ``results/<experiment>/<run-id>/`` with config, arrays, metrics, plots, report.
+
+Everything is written atomically, so an interrupted run leaves complete files only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bha_twin.io import atomic_savez, atomic_write_json, atomic_write_text
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Dataclasses, numpy scalars/arrays, tuples and paths to plain JSON types."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: to_jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+class RunFolder:
+    """One run's folder.
+
+    Args:
+        path: the folder (created). Use :meth:`new` for the default ``results/<experiment>/<run-id>``.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self.path.mkdir(parents=True, exist_ok=True)
+
+    @classmethod
+    def new(cls, experiment: str, root: str | Path = "results", run_id: str | None = None) -> "RunFolder":
+        run_id = run_id or _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+        return cls(Path(root) / experiment / run_id)
+
+    def file(self, name: str) -> Path:
+        return self.path / name
+
+    def write_config(self, config: Any) -> Path:
+        return atomic_write_json(self.file("config.json"), to_jsonable(config))
+
+    def write_metrics(self, metrics: Any, name: str = "metrics.json") -> Path:
+        return atomic_write_json(self.file(name), to_jsonable(metrics))
+
+    def read_json(self, name: str) -> Any:
+        return json.loads(self.file(name).read_text())
+
+    def save_arrays(self, name: str, **arrays: np.ndarray) -> Path:
+        return atomic_savez(self.file(name), **{k: np.asarray(v) for k, v in arrays.items()})
+
+    def write_report(self, text: str) -> Path:
+        return atomic_write_text(self.file("report.md"), text)
+
+
+def markdown_table(header: list[str], rows: list[list[Any]]) -> str:
+    """A GitHub-markdown table; floats printed with 4 significant digits."""
+    fmt = lambda v: f"{v:.4g}" if isinstance(v, float) else str(v)  # noqa: E731
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(fmt(v) for v in row) + " |" for row in rows]
+    return "\n".join(lines)
