@@ -6,6 +6,10 @@ satisfies :class:`learning.plant.Plant` structurally.
 
 from __future__ import annotations
 
+import copy
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -15,6 +19,15 @@ from bha_twin.kinematics import forward
 from bha_twin.nonstationary import IDENTITY, PlantCondition
 from bha_twin.ranges import ActuationRanges
 from learning.plant import Observation
+
+
+@dataclass(frozen=True)
+class CCState:
+    """Snapshot of a CCPlant: all that determines its future (the condition is the experiment's)."""
+
+    t: float  # plant time [s]
+    q_true: NDArray[np.float64]  # (9,) last executed posture [m]
+    rng_state: dict[str, Any]  # numpy bit-generator state of the sensor noise
 
 
 class CCPlant:
@@ -75,6 +88,14 @@ class CCPlant:
             self.ranges = ActuationRanges(self.base_ranges.pressures, lengths, self.base_ranges.source)
         # The home command: the stretched home posture of the current body, inside its ranges.
         self.q_home: NDArray[np.float64] = condition.drift(self.ranges.project(self.geometry.q_home))
+
+    def get_state(self) -> CCState:
+        return CCState(self.t, self.q_true.copy(), copy.deepcopy(self._rng.bit_generator.state))
+
+    def set_state(self, state: CCState) -> None:
+        self.t = float(state.t)
+        self.q_true = np.array(state.q_true, dtype=np.float64)
+        self._rng.bit_generator.state = copy.deepcopy(state.rng_state)
 
     def _observe(self, q_star: ArrayLike) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Execute (N, 9) commands: (q_measured, x_measured, q_true, saturated (N,))."""

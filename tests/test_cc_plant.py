@@ -58,3 +58,13 @@ def test_bad_settings_raise():
         CCPlant(q_noise_std=-1.0)
     with pytest.raises(ValueError, match="sample_period"):
         CCPlant(sample_period=0.0)
+
+
+def test_state_snapshot_resumes_noise_exactly():
+    plant = CCPlant(q_noise_std=1e-3, seed=2)
+    plant.step(np.full(9, 0.22))
+    snap = plant.get_state()
+    a = [plant.step(np.full(9, 0.21)).q for _ in range(3)]
+    plant.set_state(snap)
+    b = [plant.step(np.full(9, 0.21)).q for _ in range(3)]
+    np.testing.assert_array_equal(np.array(a), np.array(b))
