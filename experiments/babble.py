@@ -1,0 +1,486 @@
+"""`bha babble`: online goal-babbling trials on a plant (Sec. III, IV-A, Table III).
+
+Each trial: a fresh plant (seeded), the target grid X* derived from what that plant reaches (or
+loaded with ``--grid``), goal babbling with Table II parameters, an evaluation on the K = 120 grid
+targets every ``eval_every`` samples and at the end; at the end also 500 held-out random targets
+inside the grid's volume and the Cartesian feedback protocol of Sec. IV-C. The learner is saved as
+npz. Results folder: config.json, grid.json, results.json, table.txt, trial_<i>_seed<S>.npz (learner),
+trial_<i>_seed<S>_curves.npz (raw arrays), curves.png (Fig. 5), histograms.png (Fig. 7/9),
+samples.png (Fig. 6).
+
+Reproduce the measured CC table:  bha babble --plant cc --samples 90000 --trials 3 --seed 0 \
+    --out results/babble_cc --json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from learning.evaluation import Reached, evaluate, settle_all
+from learning.feedback import FeedbackConfig, run_feedback
+from learning.goal_babbling import BabblingConfig, GoalBabbler
+from learning.metrics import performance
+from learning.plant import Plant
+from learning.workspace import GridSpec, derive_grid_spec, grid_layer, psi, sample_targets, target_grid
+
+PlantFactory = Callable[[int], Plant]
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    """One goal-babbling experiment (all trials share it; trial i uses seed + i)."""
+
+    plant: str = "cc"  # plant name for experiments.plants.make_plant
+    samples: int = 90_000  # T, Sec. IV-A
+    eval_every: int = 9_000  # evaluation interval, Sec. IV-A
+    seed: int = 0  # seed of the first trial
+    trials: int = 3  # Sec. IV-A: three independent trials
+    feedback: bool = True  # run the Sec. IV-C protocol on the final learner
+    heldout: int = 500  # random held-out targets in the grid's volume (0 = none)
+    heldout_seed: int = 12345  # same held-out set for every trial
+    grid_samples: int = 100_000  # random commands used to derive the grid (workspace.derive_grid_spec)
+    grid_extend: float = 0.02  # [m] commands drawn this far beyond the per-bellow bounds, then projected
+    settle_s: float = 20.0  # [s] evaluation hold time, Sec. IV-A
+    record_every: int = 10  # keep every 10th x_t (Fig. 6)
+    babbling: BabblingConfig = field(default_factory=BabblingConfig)
+    feedback_config: FeedbackConfig = field(default_factory=FeedbackConfig)
+    # extra feedback gains measured side by side with feedback_config.alpha (reported under
+    # "feedback_by_alpha"); the paper's 0.02 is tuned for a slow plant, see learning.feedback
+    feedback_alphas: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        for name in ("samples", "eval_every", "trials", "grid_samples"):
+            v = getattr(self, name)
+            if int(v) != v or v < (0 if name == "samples" else 1):
+                raise ValueError(f"{name}: need a positive integer, got {v!r}")
+        if int(self.heldout) != self.heldout or self.heldout < 0:
+            raise ValueError(f"heldout: need an integer >= 0, got {self.heldout!r}")
+        if not (np.isfinite(self.grid_extend) and self.grid_extend >= 0):
+            raise ValueError(f"grid_extend: need a finite value >= 0 m, got {self.grid_extend!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def default_plant_factory(name: str, **kwargs: Any) -> PlantFactory:
+    """Factory seed -> fresh plant through experiments.plants.make_plant."""
+    from experiments.plants import make_plant
+
+    return lambda seed: make_plant(name, seed=seed, **kwargs)
+
+
+def grid_for_plant(plant: Plant, n: int = 100_000, extend: float = 0.02, seed: int = 0) -> GridSpec:
+    """Derive the target grid from what ``plant`` reaches (workspace.derive_grid_spec).
+
+    Random commands, uniform per bellow in [lo - extend, hi + extend] (lo, hi: the plant's per-bellow
+    range bounds if it exposes ``ranges.bounds()``, else q_home -/+ 5 cm), are executed by the plant
+    (projected onto its ranges); the reached effector positions define the grid. Uses the plant's
+    ``settle_many`` batch method when present, else ``n`` settles (slow on a dynamic plant: pass
+    ``--grid`` there). Regenerate with ``bha babble --plant NAME --write-grid FILE``.
+    """
+    rng = np.random.default_rng(seed)
+    ranges = getattr(plant, "ranges", None)
+    if ranges is not None and callable(getattr(ranges, "bounds", None)):
+        lo, hi = (np.asarray(v, dtype=np.float64) for v in ranges.bounds())
+    else:
+        lo, hi = plant.q_home - 0.05, plant.q_home + 0.05
+    q_star = rng.uniform(lo - extend, hi + extend, size=(int(n), lo.size))
+    _, x = settle_all(plant, q_star, 0.0)
+    plant.reset()
+    return derive_grid_spec(x)
+
+
+def default_grid(config: TrialConfig, factory: PlantFactory) -> GridSpec:
+    """One grid for all trials of an experiment.
+
+    On the CC plant it is derived from the plant itself (:func:`grid_for_plant`, seed of the first
+    trial). A dynamic plant cannot execute 10^5 random postures in reasonable time, so for any other
+    plant the grid is derived from the CC plant, i.e. the CC kinematics with the packaged actuation
+    ranges (models/ranges.json, which the twin measures from its own physics, DESIGN.md); pass
+    ``--grid`` to use another.
+    """
+    if config.plant != "cc":
+        factory = default_plant_factory("cc")
+    return grid_for_plant(factory(config.seed), config.grid_samples, config.grid_extend, seed=config.seed)
+
+
+@dataclass
+class TrialResult:
+    """Curves and final numbers of one trial (all distances in metres)."""
+
+    seed: int
+    samples: list[int]
+    mean: list[float]
+    median: list[float]
+    max: list[float]
+    angular: list[float]
+    radial: list[float]
+    failure_corr: list[float]
+    prototypes: list[int]
+    errors: list[NDArray[np.float64]]  # per-target errors at each evaluation
+    heldout_mean: float | None = None
+    heldout_median: float | None = None
+    feedback: dict[str, Any] | None = None
+    feedback_by_alpha: dict[str, dict[str, Any]] = field(default_factory=dict)
+    learner_path: str | None = None
+    wall_s: float = 0.0
+    saturated_fraction: float = 0.0
+    history_x: NDArray[np.float64] | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        def f(v: float | None) -> float | None:
+            return None if v is None or not np.isfinite(v) else float(v)
+
+        last3 = lambda a: f(float(np.mean(a[-3:]))) if a else None  # noqa: E731
+        return {
+            "seed": self.seed,
+            "samples": self.samples,
+            "mean_m": [f(v) for v in self.mean],
+            "median_m": [f(v) for v in self.median],
+            "max_m": [f(v) for v in self.max],
+            "angular_m": [f(v) for v in self.angular],
+            "radial_m": [f(v) for v in self.radial],
+            "feedback": self.feedback,
+            "feedback_by_alpha": self.feedback_by_alpha,
+            "failure_corr": f(self.failure_corr[-1]) if self.failure_corr else None,
+            "failure_corr_curve": [f(v) for v in self.failure_corr],
+            "heldout_mean_m": f(self.heldout_mean),
+            "heldout_median_m": f(self.heldout_median),
+            "last3_mean_m": last3(self.mean),
+            "last3_median_m": last3(self.median),
+            "prototypes": self.prototypes,
+            "saturated_fraction": self.saturated_fraction,
+            "learner": self.learner_path,
+            "wall_s": self.wall_s,
+        }
+
+
+def feedback_summary(learner, plant: Plant, targets: NDArray[np.float64], central: NDArray[np.bool_], config: FeedbackConfig, batch: bool | None) -> dict[str, Any]:
+    """Run the Sec. IV-C protocol on the targets and summarise it (JSON-ready)."""
+    fb = run_feedback(learner, plant, targets, config, batch=batch)
+    pf = performance(fb.reached.x_star, fb.reached.x, fb.reached.q_star, fb.reached.q, central)
+    ff = performance(fb.feedforward.x_star, fb.feedforward.x, fb.feedforward.q_star, fb.feedforward.q, central)
+    d = pf.to_dict()
+    return {
+        "mean_m": d["mean_m"],
+        "median_m": d["median_m"],
+        "max_m": d["max_m"],
+        "failure_corr": d["failure_corr"],
+        "diverged": int(fb.diverged.sum()),
+        "alpha": config.alpha,
+        "steps": fb.steps,
+        "feedforward_mean_m": ff.mean,
+        "errors_m": d["errors_m"],
+    }
+
+
+def run_trial(
+    config: TrialConfig,
+    plant_factory: PlantFactory,
+    index: int = 0,
+    grid: GridSpec | None = None,
+    out: Path | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> TrialResult:
+    """One trial with seed ``config.seed + index``; saves the learner under ``out`` if given."""
+    seed = config.seed + index
+    t0 = time.perf_counter()
+    if grid is None:
+        grid = default_grid(config, plant_factory)
+    plant = plant_factory(seed)
+    X = target_grid(grid)
+    central = grid_layer(grid) == 1
+    batch = bool(config.plant == "cc")  # the CC plant is stateless: feedback may run all targets at once
+    res = TrialResult(seed, [], [], [], [], [], [], [], [], [])
+
+    def hook(t: int, b: GoalBabbler) -> None:
+        r: Reached = evaluate(b.llm, plant, X, seconds=config.settle_s)
+        pf = performance(r.x_star, r.x, r.q_star, r.q, central)
+        res.samples.append(int(t))
+        res.mean.append(pf.mean)
+        res.median.append(pf.median)
+        res.max.append(pf.max)
+        res.angular.append(pf.angular)
+        res.radial.append(pf.radial)
+        res.failure_corr.append(pf.failure_corr)
+        res.prototypes.append(int(b.llm.size))
+        res.errors.append(pf.errors)
+        if progress is not None:
+            progress(f"trial {index} seed {seed} t={t}: mean {pf.mean * 100:.2f} cm, median {pf.median * 100:.2f} cm, K={b.llm.size}")
+
+    babbler = GoalBabbler(plant, psi(X), config.babbling, seed=seed, record_every=config.record_every)
+    babbler.run(config.samples, eval_every=config.eval_every, hook=hook)
+    res.saturated_fraction = babbler.stats.saturated / max(1, babbler.stats.samples)
+    if config.heldout > 0:
+        Xh = sample_targets(grid, config.heldout, np.random.default_rng(config.heldout_seed))
+        r = evaluate(babbler.llm, plant, Xh, seconds=config.settle_s)
+        eh = np.linalg.norm(r.x - r.x_star, axis=1)
+        res.heldout_mean, res.heldout_median = float(eh.mean()), float(np.median(eh))
+    if config.feedback:
+        res.feedback = feedback_summary(babbler.llm, plant, X, central, config.feedback_config, batch)
+        for a in config.feedback_alphas:
+            s = feedback_summary(babbler.llm, plant, X, central, replace(config.feedback_config, alpha=float(a)), batch)
+            s.pop("errors_m")
+            res.feedback_by_alpha[f"{a:g}"] = s
+    if babbler.stats.history_x:
+        res.history_x = np.array(babbler.stats.history_x)
+    res.wall_s = time.perf_counter() - t0
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        path = out / f"trial_{index}_seed{seed}.npz"
+        babbler.llm.save(
+            path,
+            grid_radii=np.array(grid.radii),
+            grid_polar=np.array(grid.polar),
+            psi_home=babbler.psi_home,
+            q_home=babbler.q_home,
+            samples=np.array(babbler.t),
+            seed=np.array(seed),
+        )
+        res.learner_path = str(path)
+        np.savez(
+            out / f"trial_{index}_seed{seed}_curves.npz",
+            samples=np.array(res.samples),
+            mean=np.array(res.mean),
+            median=np.array(res.median),
+            max=np.array(res.max),
+            angular=np.array(res.angular),
+            radial=np.array(res.radial),
+            failure_corr=np.array(res.failure_corr),
+            errors=np.array(res.errors),
+            targets=X,
+            history_x=res.history_x if res.history_x is not None else np.zeros((0, 3)),
+        )
+    return res
+
+
+def summarise(results: list[TrialResult]) -> dict[str, Any]:
+    """Mean and spread over trials of the final numbers and of the mean over the last 3 evaluations."""
+
+    def stats(vals: list[float | None]) -> dict[str, float | None]:
+        v = np.array([x for x in vals if x is not None and np.isfinite(x)], dtype=float)
+        if v.size == 0:
+            return {"mean": None, "min": None, "max": None, "std": None}
+        return {"mean": float(v.mean()), "min": float(v.min()), "max": float(v.max()), "std": float(v.std())}
+
+    j = [r.to_json() for r in results]
+    return {
+        "final_mean_m": stats([t["mean_m"][-1] for t in j]),
+        "final_median_m": stats([t["median_m"][-1] for t in j]),
+        "final_max_m": stats([t["max_m"][-1] for t in j]),
+        "last3_mean_m": stats([t["last3_mean_m"] for t in j]),
+        "last3_median_m": stats([t["last3_median_m"] for t in j]),
+        "initial_mean_m": stats([t["mean_m"][0] for t in j]),
+        "angular_first_eval_m": stats([t["angular_m"][1] if len(t["angular_m"]) > 1 else None for t in j]),
+        "angular_final_m": stats([t["angular_m"][-1] for t in j]),
+        "radial_final_m": stats([t["radial_m"][-1] for t in j]),
+        "failure_corr": stats([t["failure_corr"] for t in j]),
+        "heldout_mean_m": stats([t["heldout_mean_m"] for t in j]),
+        "feedback_mean_m": stats([t["feedback"]["mean_m"] if t["feedback"] else None for t in j]),
+        "feedback_median_m": stats([t["feedback"]["median_m"] if t["feedback"] else None for t in j]),
+        "feedback_failure_corr": stats([t["feedback"]["failure_corr"] if t["feedback"] else None for t in j]),
+        **{
+            f"feedback_alpha_{a}_{k}": stats([t["feedback_by_alpha"][a][k] for t in j])
+            for a in (j[0]["feedback_by_alpha"] if j else {})
+            for k in ("mean_m", "median_m", "failure_corr")
+        },
+    }
+
+
+def table(results: list[TrialResult]) -> str:
+    """Human-readable table (Table III layout plus curves' last-3 means)."""
+    lines = [
+        "trial seed |  init  | final mean median  max | last3 mean median | angular@1st final | radial final |  C    | heldout | fb mean median  C     div",
+    ]
+    for i, r in enumerate(results):
+        j = r.to_json()
+        fb = j["feedback"] or {}
+
+        def c(v: float | None) -> str:
+            return "   -  " if v is None else f"{v * 100:6.2f}"
+
+        def n(v: float | None) -> str:
+            return "  -  " if v is None else f"{v:5.2f}"
+
+        lines.append(
+            f"{i:5d} {r.seed:4d} | {c(j['mean_m'][0])} | {c(j['mean_m'][-1])} {c(j['median_m'][-1])} {c(j['max_m'][-1])} |"
+            f" {c(j['last3_mean_m'])} {c(j['last3_median_m'])} | {c(j['angular_m'][1] if len(j['angular_m']) > 1 else None)} {c(j['angular_m'][-1])} |"
+            f" {c(j['radial_m'][-1])} | {n(j['failure_corr'])} | {c(j['heldout_mean_m'])} |"
+            f" {c(fb.get('mean_m'))} {c(fb.get('median_m'))} {n(fb.get('failure_corr'))} {fb.get('diverged', '-')}"
+        )
+    lines.append("(distances in cm; C = failure correlation eq. 10; fb = Cartesian feedback, Sec. IV-C)")
+    return "\n".join(lines)
+
+
+def plot_curves(results: list[TrialResult], path: Path) -> None:
+    """Fig. 5 (a-c) style curves: mean/median, angular, radial vs samples, one line per trial."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
+    for r in results:
+        s = np.array(r.samples)
+        ax[0].plot(s, np.array(r.mean) * 100, "-o", ms=3, label=f"mean, seed {r.seed}")
+        ax[0].plot(s, np.array(r.median) * 100, "--", label=f"median, seed {r.seed}")
+        ax[1].plot(s, np.array(r.angular) * 100, "-o", ms=3, label=f"seed {r.seed}")
+        ax[2].plot(s, np.array(r.radial) * 100, "-o", ms=3, label=f"seed {r.seed}")
+    for a, title in zip(ax, ("(a) Cartesian error $E^X$", "(b) angular (central layer)", "(c) radial")):
+        a.set_yscale("log")
+        a.set_xlabel("samples t")
+        a.set_ylabel("error [cm]")
+        a.set_title(title)
+        a.grid(True, which="both", alpha=0.3)
+    ax[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_histograms(results: list[TrialResult], path: Path) -> None:
+    """Fig. 7 / Fig. 9 style histograms of the per-target errors of the first trial."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    r = results[0]
+    panels = [(f"t = {r.samples[0]}", r.errors[0])]
+    if len(r.samples) > 2:
+        panels.append((f"t = {r.samples[1]}", r.errors[1]))
+    panels.append((f"t = {r.samples[-1]}", r.errors[-1]))
+    if r.feedback is not None:
+        panels.append((f"t = {r.samples[-1]} + feedback (alpha {r.feedback['alpha']:g})", np.array(r.feedback["errors_m"])))
+    fig, ax = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), 3.2))
+    for a, (title, e) in zip(np.atleast_1d(ax), panels):
+        a.hist(np.asarray(e) * 100, bins=30, color="tab:blue")
+        a.set_title(title, fontsize=9)
+        a.set_xlabel("error [cm]")
+    np.atleast_1d(ax)[0].set_ylabel(f"targets (seed {r.seed})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_samples(result: TrialResult, targets: NDArray[np.float64], path: Path) -> None:
+    """Fig. 6 style: every ``record_every``-th babbling sample x_t with the targets, side and top view."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if result.history_x is None or len(result.history_x) == 0:
+        return
+    h = result.history_x
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4.6))
+    for a, (i, j, name) in zip(ax, ((0, 2, "side view (x1, x3)"), (0, 1, "top view (x1, x2)"))):
+        a.plot(h[:, i] * 100, h[:, j] * 100, ".", ms=1, alpha=0.3, color="tab:blue", label="samples x_t")
+        a.plot(targets[:, i] * 100, targets[:, j] * 100, "o", ms=3, color="tab:red", label="targets X*")
+        a.set_aspect("equal")
+        a.set_xlabel(f"x{i + 1} [cm]")
+        a.set_ylabel(f"x{j + 1} [cm]")
+        a.set_title(f"{name}, seed {result.seed}")
+    ax[0].legend(fontsize=7, markerscale=4)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run_experiment(
+    config: TrialConfig,
+    plant_factory: PlantFactory | None = None,
+    out: Path | None = None,
+    grid: GridSpec | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> tuple[list[TrialResult], GridSpec]:
+    """All trials of ``config``; writes the results folder when ``out`` is given."""
+    factory = plant_factory or default_plant_factory(config.plant)
+    if grid is None:
+        grid = default_grid(config, factory)
+    results = []
+    for i in range(config.trials):
+        results.append(run_trial(config, factory, i, grid=grid, out=out, progress=progress))
+    used_grid = grid
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "config.json").write_text(json.dumps(config.to_dict(), indent=1))
+        (out / "grid.json").write_text(json.dumps(used_grid.to_dict(), indent=1))
+        doc = {"trials": [r.to_json() for r in results], "summary": summarise(results)}
+        (out / "results.json").write_text(json.dumps(doc, indent=1))
+        (out / "table.txt").write_text(table(results) + "\n")
+        plot_curves(results, out / "curves.png")
+        plot_histograms(results, out / "histograms.png")
+        plot_samples(results[0], target_grid(used_grid), out / "samples.png")
+    return results, used_grid
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--plant", default="cc", choices=("cc", "twin"), help="plant to babble on")
+    parser.add_argument("--samples", type=int, default=None, help="samples per trial (default 90000, quick 3000)")
+    parser.add_argument("--trials", type=int, default=None, help="independent trials (default 3, quick 1)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first trial (trial i uses seed + i)")
+    parser.add_argument("--out", type=Path, default=Path("results/babble"), help="results folder")
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    parser.add_argument("--eval-every", type=int, default=None, help="evaluation interval (default 9000, quick 1000)")
+    parser.add_argument("--feedback", action=argparse.BooleanOptionalAction, default=True, help="run the Sec. IV-C feedback protocol at the end")
+    parser.add_argument(
+        "--alpha", type=float, nargs="+", default=[FeedbackConfig().alpha],
+        help="feedback gain (paper 0.02); further values are measured side by side (feedback_by_alpha)",
+    )
+    parser.add_argument("--heldout", type=int, default=None, help="held-out random targets (default 500, quick 100)")
+    parser.add_argument("--grid", type=Path, default=None, help="grid.json to use instead of deriving the grid from the plant")
+    parser.add_argument("--write-grid", type=Path, default=None, help="only derive the grid from the plant, write it to this file and exit")
+    parser.add_argument("--rate", type=float, default=BabblingConfig().rate, help="learning rate eta (Table II 0.05)")
+    parser.add_argument("--max-weight", type=float, default=None, help="option beyond the paper: clip w_t (default off)")
+    parser.add_argument("--rate-half-life", type=float, default=None, help="option beyond the paper: halve eta every N samples (default off)")
+    parser.add_argument("--quick", action="store_true", help="short run for tests: 3000 samples, 1 trial, eval every 1000")
+
+
+def config_from_args(args: argparse.Namespace) -> TrialConfig:
+    quick = bool(args.quick)
+    return TrialConfig(
+        plant=args.plant,
+        samples=args.samples if args.samples is not None else (3000 if quick else 90_000),
+        eval_every=args.eval_every if args.eval_every is not None else (1000 if quick else 9000),
+        seed=args.seed,
+        trials=args.trials if args.trials is not None else (1 if quick else 3),
+        feedback=bool(args.feedback),
+        heldout=args.heldout if args.heldout is not None else (100 if quick else 500),
+        grid_samples=20_000 if quick else 100_000,
+        babbling=replace(BabblingConfig(), rate=args.rate, max_weight=args.max_weight, rate_half_life=args.rate_half_life),
+        feedback_config=replace(FeedbackConfig(), alpha=args.alpha[0]),
+        feedback_alphas=tuple(args.alpha[1:]),
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    config = config_from_args(args)
+    if args.write_grid is not None:
+        spec = default_grid(config, default_plant_factory(config.plant))
+        args.write_grid.parent.mkdir(parents=True, exist_ok=True)
+        args.write_grid.write_text(json.dumps(spec.to_dict(), indent=1))
+        print(json.dumps(spec.to_dict()) if args.json else f"grid written to {args.write_grid}: {spec}")
+        return 0
+    grid = None
+    if args.grid is not None:
+        try:
+            grid = GridSpec.from_dict(json.loads(args.grid.read_text()))
+        except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
+            raise ValueError(f"--grid: cannot read a grid from {args.grid} ({exc})") from None
+    progress = None if args.json else print
+    results, _ = run_experiment(config, out=args.out, grid=grid, progress=progress)
+    if args.json:
+        print(json.dumps({"trials": [r.to_json() for r in results], "summary": summarise(results)}))
+    else:
+        print(table(results))
+        print(f"results in {args.out}")
+    return 0

@@ -1,0 +1,272 @@
+"""Local-linear map (LLM) inverse estimate g(psi*) of Sec. III-D.
+
+    g(psi*) = 1/n(psi*) * sum_k b(z_k) * g_k(z_k),   z_k = (psi* - p_k) / d
+    b(z) = exp(-||z||^2),  n(psi*) = sum_k b(z_k),   g_k(z) = W_k z + o_k
+
+(the paper's "soft-max" of Gaussian responsibilities with radius d). Note the local functions act on
+the *normalised* offset z_k, exactly as written in Sec. III-D; the Jacobian with respect to psi* is
+therefore J = dg/dpsi* = (1/d) [sum_k r_k W_k - 2 sum_k r_k g_k(z_k) (z_k - zbar)^T], with
+responsibilities r_k = b(z_k)/n and zbar = sum_k r_k z_k.
+
+Insertion (Sec. III-D): when a training input is at least d from every prototype, a prototype
+p = psi is added with o = g(psi) and W = d * J(psi) (the Jacobian in the local, normalised input
+coordinates), so that neither g(psi) nor its Jacobian at psi change.
+
+Learning (Sec. III-D): one step of online gradient descent with rate eta on
+E_w^Q = w * ||q - g(psi)||^2:  o_k += 2 eta w r_k e,  W_k += 2 eta w r_k e z_k^T,  e = q - g(psi).
+
+Responsibilities are computed with the minimum squared distance subtracted before exp, which gives
+the same soft-max but never underflows to 0/0 far from all prototypes.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+_FORMAT = "bha-llm-v1"
+
+
+def _vec(v: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
+    try:
+        arr = np.asarray(v, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: cannot be converted to a float array ({exc})") from None
+    if arr.shape != (n,):
+        raise ValueError(f"{name}: expected shape ({n},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: contains NaN or inf")
+    return arr
+
+
+class LocalLinearMap:
+    """The inverse estimate g: psi (n_in,) -> q (n_out,) as a growing local-linear map.
+
+    Storage: for speed each local function is kept as one (n_in + 1, n_out) block
+    A_k = [W_k^T; o_k^T], so that g(psi) = sum_k r_k [z_k, 1] A_k is a single matrix-vector product
+    and a gradient step a single outer product.
+
+    Args:
+        center: (n_in,) first prototype p_1, e.g. psi(f(q_home)) (Sec. III-D).
+        offset: (n_out,) its output o_1, e.g. q_home; W_1 = 0, so g = q_home initially (Sec. III-A).
+        radius: d, the local learning distance (Table II: 0.1).
+        capacity: initial storage for prototypes (grows by doubling).
+    """
+
+    def __init__(self, center: ArrayLike, offset: ArrayLike, radius: float = 0.1, capacity: int = 256) -> None:
+        c = np.asarray(center, dtype=np.float64)
+        o = np.asarray(offset, dtype=np.float64)
+        if c.ndim != 1 or c.size < 1 or not np.all(np.isfinite(c)):
+            raise ValueError(f"center: need a finite 1-D vector, got shape {c.shape}")
+        if o.ndim != 1 or o.size < 1 or not np.all(np.isfinite(o)):
+            raise ValueError(f"offset: need a finite 1-D vector, got shape {o.shape}")
+        if not (isinstance(radius, (int, float)) and math.isfinite(radius) and radius > 0):
+            raise ValueError(f"radius: need a finite d > 0, got {radius}")
+        if int(capacity) < 1:
+            raise ValueError(f"capacity: need >= 1, got {capacity}")
+        self.n_in = int(c.size)
+        self.n_out = int(o.size)
+        self.radius = float(radius)
+        self._inv_d = 1.0 / self.radius
+        cap = int(capacity)
+        self._P = np.zeros((cap, self.n_in))
+        self._A = np.zeros((cap, self.n_in + 1, self.n_out))  # [W_k^T; o_k^T]
+        self._Z = np.zeros((cap, self.n_in + 1))  # work buffer r_k [z_k, 1]
+        self._P[0] = c
+        self._A[0, self.n_in] = o
+        self.size = 1
+
+    # -- state ---------------------------------------------------------------------------------------
+    @property
+    def prototypes(self) -> NDArray[np.float64]:
+        """(K, n_in) prototype centres p_k (a view)."""
+        return self._P[: self.size]
+
+    @property
+    def weights(self) -> NDArray[np.float64]:
+        """(K, n_out, n_in) local weight matrices W_k (a copy)."""
+        return np.ascontiguousarray(np.transpose(self._A[: self.size, : self.n_in, :], (0, 2, 1)))
+
+    @property
+    def offsets(self) -> NDArray[np.float64]:
+        """(K, n_out) local offsets o_k (a copy)."""
+        return self._A[: self.size, self.n_in, :].copy()
+
+    def _grow(self) -> None:
+        cap = 2 * self._P.shape[0]
+        for name, fill in (("_P", 0.0), ("_A", 0.0), ("_Z", 0.0)):
+            old = getattr(self, name)
+            new = np.full((cap,) + old.shape[1:], fill)
+            new[: self.size] = old[: self.size]
+            setattr(self, name, new)
+
+    # -- evaluation ----------------------------------------------------------------------------------
+    def _local(self, psi: NDArray[np.float64]):
+        """For one input psi (n_in,): z (K, n_in), r (K,), r_k [z_k, 1] (K, n_in+1) (a view of a
+        work buffer), g (n_out,), and the min squared distance in units of d^2."""
+        n = self.size
+        z = (psi - self._P[:n]) * self._inv_d
+        s = np.einsum("ki,ki->k", z, z)
+        s_min = s.min()
+        b = np.exp(s_min - s)
+        r = b * (1.0 / b.sum())
+        rz = self._Z[:n]
+        np.multiply(z, r[:, None], out=rz[:, : self.n_in])
+        rz[:, self.n_in] = r
+        g = rz.reshape(-1) @ self._A[:n].reshape(-1, self.n_out)
+        return z, r, rz, g, float(s_min)
+
+    def predict(self, psi: ArrayLike) -> NDArray[np.float64]:
+        """g(psi) for one (n_in,) or many (N, n_in) inputs -> (n_out,) or (N, n_out)."""
+        p = np.asarray(psi, dtype=np.float64)
+        if p.ndim == 1:
+            if p.shape != (self.n_in,):
+                raise ValueError(f"psi: expected shape ({self.n_in},), got {p.shape}")
+            if not np.all(np.isfinite(p)):
+                raise ValueError("psi: contains NaN or inf")
+            return self._local(p)[3]
+        if p.ndim != 2 or p.shape[1] != self.n_in:
+            raise ValueError(f"psi: expected shape (N, {self.n_in}), got {p.shape}")
+        if not np.all(np.isfinite(p)):
+            raise ValueError("psi: contains NaN or inf")
+        n = self.size
+        A = self._A[:n].reshape(-1, self.n_out)
+        out = np.empty((len(p), self.n_out))
+        for i in range(0, len(p), 2048):  # chunks bound the (chunk, K, n_in) temporaries
+            c = p[i : i + 2048]
+            z = (c[:, None, :] - self._P[None, :n]) * self._inv_d  # (N, K, n_in)
+            s = np.einsum("nki,nki->nk", z, z)
+            b = np.exp(s.min(axis=1, keepdims=True) - s)
+            r = b / b.sum(axis=1, keepdims=True)
+            rz = np.concatenate([z, np.ones(z.shape[:2] + (1,))], axis=2) * r[..., None]
+            out[i : i + len(c)] = rz.reshape(len(c), -1) @ A
+        return out
+
+    def predict_unchecked(self, psi: NDArray[np.float64]) -> NDArray[np.float64]:
+        """g(psi) for one finite float array psi (n_in,), without checks (hot loop)."""
+        return self._local(psi)[3]
+
+    def jacobian(self, psi: ArrayLike) -> NDArray[np.float64]:
+        """Analytic J(psi) = dg/dpsi (n_out, n_in) at one input psi (n_in,)."""
+        p = _vec(psi, "psi", self.n_in)
+        return self._jacobian_bracket(*self._local(p)[:2]) * self._inv_d
+
+    def _jacobian_bracket(self, z: NDArray[np.float64], r: NDArray[np.float64]) -> NDArray[np.float64]:
+        """d * J = sum_k r_k W_k - 2 sum_k r_k g_k(z_k) (z_k - zbar)^T, (n_out, n_in)."""
+        n, ni = self.size, self.n_in
+        A = self._A[:n]
+        loc = np.einsum("ki,kio->ko", z, A[:, :ni, :]) + A[:, ni, :]  # g_k(z_k), (K, n_out)
+        zbar = r @ z
+        W = np.einsum("k,kio->oi", r, A[:, :ni, :])
+        return W - 2.0 * np.einsum("k,ko,ki->oi", r, loc, z - zbar)
+
+    def min_distance(self, psi: ArrayLike) -> float:
+        """Distance from psi (n_in,) to the nearest prototype."""
+        p = _vec(psi, "psi", self.n_in)
+        return float(np.sqrt(np.min(np.sum((p - self.prototypes) ** 2, axis=1))))
+
+    # -- learning ------------------------------------------------------------------------------------
+    def insert(self, psi: ArrayLike) -> None:
+        """Add a prototype at psi (n_in,) with o = g(psi), W = d J(psi) (Sec. III-D), unconditionally."""
+        p = _vec(psi, "psi", self.n_in)
+        z, r, _, g, _ = self._local(p)
+        self._append(p, g, self._jacobian_bracket(z, r))
+
+    def _append(self, p: NDArray[np.float64], o: NDArray[np.float64], W: NDArray[np.float64]) -> None:
+        if self.size == self._P.shape[0]:
+            self._grow()
+        k = self.size
+        self._P[k] = p
+        self._A[k, : self.n_in, :] = W.T
+        self._A[k, self.n_in, :] = o
+        self.size = k + 1
+
+    def update(self, psi: ArrayLike, q: ArrayLike, weight: float, rate: float) -> float:
+        """Insert if needed, then one gradient step on weight * ||q - g(psi)||^2 (Sec. III-D).
+
+        Args:
+            psi: (n_in,) training input psi_t (observed).
+            q: (n_out,) training output q_t (the *measured* posture).
+            weight: w_t >= 0 (eqs. 5-7).
+            rate: learning rate eta > 0 (Table II: 0.05).
+        Returns:
+            The weighted squared error before the step.
+        """
+        p = np.asarray(psi, dtype=np.float64)
+        t = np.asarray(q, dtype=np.float64)
+        if p.shape != (self.n_in,):
+            raise ValueError(f"psi: expected shape ({self.n_in},), got {p.shape}")
+        if t.shape != (self.n_out,):
+            raise ValueError(f"q: expected shape ({self.n_out},), got {t.shape}")
+        if not (math.isfinite(weight) and weight >= 0):
+            raise ValueError(f"weight: need a finite w >= 0, got {weight}")
+        if not (math.isfinite(rate) and rate > 0):
+            raise ValueError(f"rate: need a finite eta > 0, got {rate}")
+        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(t))):
+            raise ValueError("psi, q: contain NaN or inf")
+        return self.update_unchecked(p, t, float(weight), float(rate))
+
+    def update_unchecked(self, psi: NDArray[np.float64], q: NDArray[np.float64], weight: float, rate: float) -> float:
+        """:meth:`update` without argument checks (hot loop; arguments must be valid float arrays)."""
+        z, r, rz, g, s_min = self._local(psi)
+        if s_min >= 1.0:  # ||psi - p_k|| >= d for every k: insert; g(psi) and J(psi) are unchanged
+            self._append(psi.copy(), g, self._jacobian_bracket(z, r))  # W = d J(psi)
+            z, r, rz, g, s_min = self._local(psi)
+        e = q - g
+        err = weight * float(e @ e)
+        if weight > 0.0:
+            # dE/dA_k = -2 w r_k [z_k, 1]^T e  ->  A_k += 2 eta w r_k [z_k, 1]^T e
+            A = self._A[: self.size].reshape(-1, self.n_out)
+            A += np.multiply.outer((2.0 * rate * weight) * rz.reshape(-1), e)
+        return err
+
+    # -- persistence ---------------------------------------------------------------------------------
+    def save(self, path: str | Path, **meta: ArrayLike) -> None:
+        """Write the state as an npz file (no pickle); ``meta`` arrays are stored alongside."""
+        for key in meta:
+            if key in _RESERVED:
+                raise ValueError(f"meta: key {key!r} is reserved")
+        np.savez(
+            Path(path),
+            format=np.array(_FORMAT),
+            prototypes=self.prototypes,
+            weights=self.weights,
+            offsets=self.offsets,
+            radius=np.array(self.radius),
+            **{k: np.asarray(v) for k, v in meta.items()},
+        )
+
+    @classmethod
+    def load(cls, path: str | Path) -> "LocalLinearMap":
+        """Read a map written by :meth:`save`."""
+        path = Path(path)
+        if not path.is_file():
+            raise ValueError(f"path: no such learner file: {path}")
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                if "format" not in data.files or str(data["format"]) != _FORMAT:
+                    raise ValueError(f"path: {path} is not a {_FORMAT} learner file")
+                P, W, O, d = data["prototypes"], data["weights"], data["offsets"], float(data["radius"])
+        except (OSError, EOFError) as exc:
+            raise ValueError(f"path: cannot read {path} as npz ({exc})") from None
+        if P.ndim != 2 or P.shape[0] < 1 or O.ndim != 2 or W.shape != (P.shape[0], O.shape[1], P.shape[1]) or O.shape[0] != P.shape[0]:
+            raise ValueError(f"path: {path} has inconsistent shapes {P.shape}, {W.shape}, {O.shape}")
+        m = cls(P[0], O[0], radius=d, capacity=max(256, P.shape[0]))
+        k = P.shape[0]
+        m._P[:k] = P
+        m._A[:k, : m.n_in, :] = np.transpose(W, (0, 2, 1))
+        m._A[:k, m.n_in, :] = O
+        m.size = k
+        return m
+
+    @staticmethod
+    def load_meta(path: str | Path) -> dict[str, NDArray]:
+        """The extra arrays stored with :meth:`save` (everything except the map itself)."""
+        with np.load(Path(path), allow_pickle=False) as data:
+            return {k: data[k] for k in data.files if k not in _RESERVED}
+
+
+_RESERVED = ("format", "prototypes", "weights", "offsets", "radius")

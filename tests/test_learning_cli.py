@@ -1,0 +1,42 @@
+"""`bha babble` and `bha evaluate` (issue #4 item 8): JSON schema and saved learners."""
+
+import json
+
+import numpy as np
+
+from experiments.cli import main
+
+
+def test_babble_quick_json_schema_and_evaluate_saved_learner(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["babble", "--plant", "cc", "--quick", "--samples", "1200", "--eval-every", "600", "--heldout", "20",
+               "--seed", "7", "--out", str(out), "--json", "--alpha", "0.02", "0.1"])
+    assert rc == 0
+    doc = json.loads(capsys.readouterr().out)
+    (trial,) = doc["trials"]
+    for key in ("seed", "samples", "mean_m", "median_m", "max_m", "angular_m", "radial_m", "feedback", "failure_corr", "heldout_mean_m"):
+        assert key in trial
+    assert trial["seed"] == 7 and trial["samples"] == [0, 600, 1200]
+    assert all(len(trial[k]) == 3 for k in ("mean_m", "median_m", "max_m", "angular_m", "radial_m"))
+    assert set(trial["feedback"]) >= {"mean_m", "median_m", "max_m", "failure_corr"}
+    assert "0.1" in trial["feedback_by_alpha"]
+    assert trial["mean_m"][-1] < trial["mean_m"][0]
+    learner = out / "trial_0_seed7.npz"
+    assert learner.is_file() and (out / "grid.json").is_file() and (out / "curves.png").is_file()
+
+    targets = tmp_path / "targets.npy"
+    np.save(targets, np.array([[0.05, 0.0, 0.83], [0.0, -0.1, 0.82], [0.0, 0.0, 0.85]]))
+    assert main(["evaluate", str(learner), "--plant", "cc", "--targets", str(targets), "--json"]) == 0
+    ev = json.loads(capsys.readouterr().out)
+    assert set(ev) >= {"mean_m", "median_m", "max_m", "errors_m"} and len(ev["errors_m"]) == 3
+    assert main(["evaluate", str(learner), "--plant", "cc", "--targets", str(targets), "--json", "--feedback", "--alpha", "0.1"]) == 0
+    fb = json.loads(capsys.readouterr().out)
+    assert fb["mean_m"] <= ev["mean_m"] + 1e-9
+
+
+def test_evaluate_bad_targets_file_is_a_user_error(tmp_path, capsys):
+    bad = tmp_path / "bad.npy"
+    np.save(bad, np.zeros((4, 2)))
+    learner = tmp_path / "missing.npz"
+    assert main(["evaluate", str(learner), "--plant", "cc", "--targets", str(bad), "--json"]) == 2
+    assert "targets" in capsys.readouterr().err
