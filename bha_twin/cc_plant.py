@@ -101,11 +101,12 @@ class CCPlant:
         """Execute (N, 9) commands: (q_measured, x_measured, q_true, saturated (N,))."""
         q_star = as_array(q_star, "q_star", N_BELLOWS)
         cond = self.condition
-        q_cmd = cond.undrift(q_star)  # the true lengths the command asks for (identity without drift)
+        drifting = np.any(cond.drift_gain != 0.0) or np.any(cond.drift_offset != 0.0)
+        q_cmd = cond.undrift(q_star) if drifting else q_star  # the true lengths the command asks for
         q = self.ranges.project(q_cmd)
         saturated = np.any(np.abs(q - q_cmd) > 1e-12, axis=-1)
         x = forward(q, self.geometry)
-        q_meas, x_meas = cond.drift(q), x
+        q_meas, x_meas = (cond.drift(q) if drifting else q), x
         if self.q_noise_std > 0:
             q_meas = q_meas + self._rng.normal(0.0, self.q_noise_std, q.shape)
         if self.x_noise_std > 0:

@@ -16,6 +16,8 @@ and the Jacobian is analytic everywhere.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -161,6 +163,8 @@ def forward(q: ArrayLike, geometry: BHAGeometry = BHAGeometry()) -> NDArray[np.f
         x: (..., 3) effector position in the base frame [m] (x3 up).
     """
     q = as_lengths(q, "q", N_BELLOWS)
+    if q.ndim == 1:
+        return np.array(_forward_one(q.tolist(), geometry.bellow_radius, geometry.effector_offset))
     # Chain from the tip back to the base, v <- p_i + R_i v: only rotations of vectors, no matrices.
     v = np.zeros(q.shape[:-1] + (3,))
     v[..., 2] = geometry.effector_offset
@@ -172,6 +176,34 @@ def forward(q: ArrayLike, geometry: BHAGeometry = BHAGeometry()) -> NDArray[np.f
         v[..., 1] -= L * uy * c
         v[..., 2] += L * s
     return v
+
+
+def _forward_one(q: list[float], radii: tuple[float, ...], offset: float) -> tuple[float, float, float]:
+    """:func:`forward` for one posture in plain floats: a learner's 5 Hz loop calls it once per
+    sample, where numpy's per-call overhead would cost ~10x the arithmetic. Same formulas."""
+    v1, v2, v3 = 0.0, 0.0, offset
+    for i in (2, 1, 0):
+        l1, l2, l3 = q[3 * i], q[3 * i + 1], q[3 * i + 2]
+        b = radii[i]
+        L = (l1 + l2 + l3) / 3.0
+        ux = (l2 + l3 - 2.0 * l1) / (3.0 * b)
+        uy = (l3 - l2) / (_SQRT3 * b)
+        t = ux * ux + uy * uy
+        if t < _SERIES_T:
+            s = 1.0 - t / 6.0 + t * t / 120.0 - t**3 / 5040.0
+            c = 0.5 - t / 24.0 + t * t / 720.0 - t**3 / 40320.0
+        else:
+            th = math.sqrt(t)
+            s = math.sin(th) / th
+            c = (1.0 - math.cos(th)) / t
+        a, bb = uy, -ux  # rotation vector w = (uy, -ux, 0); R v = v + s w x v + c w x (w x v)
+        u1, u2, u3 = bb * v3, -a * v3, a * v2 - bb * v1
+        v1, v2, v3 = (
+            v1 + s * u1 + c * bb * u3 - L * ux * c,
+            v2 + s * u2 - c * a * u3 - L * uy * c,
+            v3 + s * u3 + c * (a * u2 - bb * u1) + L * s,
+        )
+    return v1, v2, v3
 
 
 def jacobian(q: ArrayLike, geometry: BHAGeometry = BHAGeometry()) -> NDArray[np.float64]:

@@ -89,6 +89,22 @@ class SegmentHull:
         """(..., 3) lengths -> (...,) True where inside (with ``tol`` [m] slack)."""
         return np.all(l @ self.normals.T <= self.offsets + tol, axis=-1)
 
+    def project_one(self, l: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`project` for one point (3,), with a shortcut for the common case.
+
+        If the plane projection c onto a violated facet lies in the hull, c is the answer: the hull
+        lies in that facet's half-space, whose nearest point to l is c. Otherwise the general method.
+        """
+        d = self.normals @ l - self.offsets
+        violated = np.flatnonzero(d > _TOL)
+        if violated.size == 0:
+            return l.copy()
+        for f in violated[np.argsort(-d[violated])]:
+            c = l - d[f] * self.normals[f]
+            if np.all(self.normals @ c <= self.offsets + 1e-10):
+                return c
+        return self.project(l[None])[0]
+
     def project(self, l: NDArray[np.float64]) -> NDArray[np.float64]:
         """Exact Euclidean nearest point of the hull; (N, 3) -> (N, 3), inside points unchanged.
 
@@ -189,6 +205,11 @@ class ActuationRanges:
         Q is a product of per-segment sets, so the nearest point is the per-segment nearest point.
         """
         q = as_array(q_star, "q_star", N_BELLOWS)
+        if q.ndim == 1:  # one command per sample in a learning loop: skip the batch machinery
+            out = q.copy()
+            for i, h in enumerate(self.hulls):
+                out[3 * i : 3 * i + 3] = h.project_one(q[3 * i : 3 * i + 3])
+            return out
         flat = q.reshape(-1, N_SEGMENTS, BELLOWS_PER_SEGMENT)
         out = np.stack([h.project(flat[:, i, :]) for i, h in enumerate(self.hulls)], axis=1)
         return out.reshape(q.shape)

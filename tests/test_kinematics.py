@@ -96,3 +96,10 @@ def test_bad_geometry_rejected():
         BHAGeometry(bellow_radius=(0.1, -0.1, 0.1))
     with pytest.raises(ValueError, match="effector_offset"):
         BHAGeometry(effector_offset=float("nan"))
+
+
+def test_single_posture_fast_path_equals_batch():
+    q = np.random.default_rng(5).normal(0.225, 0.02, size=(200, 9))
+    q[0] = 0.2  # straight: the series branch
+    single = np.array([forward(qi) for qi in q])
+    np.testing.assert_allclose(single, forward(q), atol=1e-14)

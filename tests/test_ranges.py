@@ -87,3 +87,11 @@ def test_project_rejects_bad_input():
         RANGES.project(np.full(9, np.nan))
     with pytest.raises(ValueError, match=r"q_star: expected shape \(\.\.\., 9\)"):
         RANGES.project(np.zeros(3))
+
+
+def test_single_command_path_equals_batch():
+    q = _random_commands(500, 9)
+    q[:100] = RANGES.sample(100, np.random.default_rng(9))  # some inside
+    batch = RANGES.project(q)
+    single = np.array([RANGES.project(qi) for qi in q])
+    np.testing.assert_allclose(single, batch, atol=1e-12)
