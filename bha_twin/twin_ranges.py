@@ -1,0 +1,107 @@
+"""Table I protocol on the twin and the CC plant's range data file (models/ranges.json).
+
+Protocol ([paper] II-C, V-A): for every segment, each of the eight min/max pressure combinations is
+applied open loop (the other segments at 0 bar) starting from the relaxed state (all pressures 0 for
+30 s), held ``hold_s`` = 20 s, and the segment's three bellow lengths are read. Rows are in the order
+(000), (001), (010), (100), (011), (101), (110), (111), 1 = the segment's maximum pressure.
+
+``python -m bha_twin.twin_ranges`` regenerates models/ranges.json from the twin's measurement.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bha_twin.geometry import BELLOWS_PER_SEGMENT, N_SEGMENTS, BHAGeometry
+from bha_twin.twin import NoiseParams, TwinPlant, TwinState
+
+COMBOS = np.array([(0, 0, 0), (0, 0, 1), (0, 1, 0), (1, 0, 0), (0, 1, 1), (1, 0, 1), (1, 1, 0), (1, 1, 1)], dtype=float)
+RANGES_JSON = Path(__file__).resolve().parent.parent / "models" / "ranges.json"
+COMMAND = "python -m bha_twin.twin_ranges"
+
+# Table I "before" rows for segment 3 [paper] II-C, rows (000), (001), (010), (100), (111) [m].
+# Used only to *compare* with (and calibrate against) the twin's measurement, never replayed.
+PAPER_TABLE1_SEG3 = {
+    (0, 0, 0): (0.1825, 0.1873, 0.1834),
+    (0, 0, 1): (0.1727, 0.1782, 0.2513),
+    (0, 1, 0): (0.1748, 0.2681, 0.1749),
+    (1, 0, 0): (0.2545, 0.1757, 0.1760),
+    (1, 1, 1): (0.2476, 0.2647, 0.2338),
+}
+
+
+def relaxed_state(plant: TwinPlant, relax_s: float = 30.0) -> TwinState:
+    """Bring ``plant`` to the relaxed state (all pressures 0 for ``relax_s``) and return its snapshot."""
+    plant.reset()
+    plant.hold_pressure(np.zeros(9), relax_s)
+    return plant.get_state()
+
+
+def measure_segment(
+    plant: TwinPlant,
+    segment: int,
+    combos: NDArray[np.float64] = COMBOS,
+    hold_s: float = 20.0,
+    relaxed: TwinState | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Table I of one segment (0-based).
+
+    Returns:
+        pressure (k, 3) [bar] and noise-free lengths (k, 3) [m] of the segment's bellows after ``hold_s``.
+    """
+    geo: BHAGeometry = plant.geometry
+    state = relaxed if relaxed is not None else relaxed_state(plant)
+    pmax = geo.pressure_max[segment]
+    pressures = combos * pmax
+    lengths = np.empty_like(pressures)
+    sl = slice(BELLOWS_PER_SEGMENT * segment, BELLOWS_PER_SEGMENT * (segment + 1))
+    for k, p in enumerate(pressures):
+        plant.set_state(state)
+        full = np.zeros(9)
+        full[sl] = p
+        plant.hold_pressure(full, hold_s)
+        lengths[k] = plant.true_lengths[sl]
+    return pressures, lengths
+
+
+def measure_table1(plant: TwinPlant | None = None, hold_s: float = 20.0) -> dict:
+    """All three segments' Table I in the range-file format (segment 1 first)."""
+    plant = plant if plant is not None else TwinPlant(seed=0, noise=NoiseParams(0.0, 0.0))
+    relaxed = relaxed_state(plant)
+    segments = []
+    for s in range(N_SEGMENTS):
+        p, l = measure_segment(plant, s, hold_s=hold_s, relaxed=relaxed)
+        segments.append({"pressure_bar": p.round(6).tolist(), "length_m": l.round(6).tolist()})
+    return {"segments": segments}
+
+
+def write_ranges(path: Path = RANGES_JSON) -> dict:
+    """Measure Table I on the default twin and write the CC plant's range data file."""
+    table = measure_table1()
+    out = {
+        "source": "MuJoCo twin (bha_twin.twin.TwinPlant, default model models/bha.xml): Table I protocol, "
+        "8 min/max pressure combinations per segment, open loop from the relaxed state, 20 s hold, "
+        "noise-free cable-potentiometer lengths",
+        "command": COMMAND,
+        "combination_order": COMBOS.astype(int).tolist(),
+        "segments": table["segments"],
+    }
+    path.write_text(json.dumps(out, indent=2) + "\n")
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description="Regenerate models/ranges.json from the twin's Table I measurement.")
+    parser.add_argument("--out", type=Path, default=RANGES_JSON)
+    args = parser.parse_args()
+    write_ranges(args.out)
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
