@@ -6,7 +6,15 @@ targets every ``eval_every`` samples and at the end; at the end also 500 held-ou
 inside the grid's volume and the Cartesian feedback protocol of Sec. IV-C. The learner is saved as
 npz. Results folder: config.json, grid.json, results.json, table.txt, trial_<i>_seed<S>.npz (learner),
 trial_<i>_seed<S>_curves.npz (raw arrays), curves.png (Fig. 5), histograms.png (Fig. 7/9),
-samples.png (Fig. 6).
+samples.png (Fig. 6); trial_<i>_seed<S>_result.{json,npz} (the trial's complete result, read back by
+``--resume``). Every write is atomic (bha_twin.io).
+
+Trials run in parallel processes (``--workers``, default: cores); trial i always uses seed + i, so the
+numbers do not depend on the number of workers. While a trial runs, a checkpoint is written at every
+evaluation (trial_<i>_seed<S>_checkpoint.json + _ckpt_t<T>.npz: learner, exploration, perturbation and
+their rng streams, the plant's state, the partial curves; experiments.checkpoint). ``--resume`` loads
+finished trials and continues unfinished ones from their last checkpoint to exactly the numbers of an
+uninterrupted run. ``--rate-hz`` sets the learner's sample rate (plant sample_period = 1 / rate).
 
 Reproduce the measured CC table:  bha babble --plant cc --samples 90000 --trials 3 --seed 0 \
     --out results/babble_cc --json
@@ -15,6 +23,7 @@ Reproduce the measured CC table:  bha babble --plant cc --samples 90000 --trials
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import time
 from dataclasses import asdict, dataclass, field, replace
@@ -24,6 +33,7 @@ from typing import Any, Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from bha_twin.io import atomic_savez, atomic_write_bytes, atomic_write_json, atomic_write_text
 from learning.evaluation import Reached, evaluate, settle_all
 from learning.feedback import FeedbackConfig, run_feedback
 from learning.goal_babbling import BabblingConfig, GoalBabbler
@@ -50,6 +60,7 @@ class TrialConfig:
     grid_extend: float = 0.02  # [m] commands drawn this far beyond the per-bellow bounds, then projected
     settle_s: float = 20.0  # [s] evaluation hold time, Sec. IV-A
     record_every: int = 10  # keep every 10th x_t (Fig. 6)
+    sample_rate_hz: float = 5.0  # [Hz] learner's sampling rate, plant sample_period = 1 / rate (5 Hz, Sec. IV-A)
     babbling: BabblingConfig = field(default_factory=BabblingConfig)
     feedback_config: FeedbackConfig = field(default_factory=FeedbackConfig)
     # extra feedback gains measured side by side with feedback_config.alpha (reported under
@@ -65,16 +76,49 @@ class TrialConfig:
             raise ValueError(f"heldout: need an integer >= 0, got {self.heldout!r}")
         if not (np.isfinite(self.grid_extend) and self.grid_extend >= 0):
             raise ValueError(f"grid_extend: need a finite value >= 0 m, got {self.grid_extend!r}")
+        if not (isinstance(self.sample_rate_hz, (int, float)) and np.isfinite(self.sample_rate_hz) and self.sample_rate_hz > 0):
+            raise ValueError(f"sample_rate_hz: need a finite rate > 0 Hz, got {self.sample_rate_hz!r}")
+
+    @property
+    def sample_period(self) -> float:
+        """[s] time per sample, 1 / sample_rate_hz."""
+        return 1.0 / float(self.sample_rate_hz)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
 
-def default_plant_factory(name: str, **kwargs: Any) -> PlantFactory:
-    """Factory seed -> fresh plant through experiments.plants.make_plant."""
-    from experiments.plants import make_plant
+@dataclass(frozen=True)
+class PlantByName:
+    """Picklable factory seed -> fresh plant through experiments.plants.make_plant (for worker processes).
 
-    return lambda seed: make_plant(name, seed=seed, **kwargs)
+    Args:
+        name: plant name ("cc" or "twin").
+        kwargs: keyword arguments of the plant's constructor as (name, value) pairs.
+    """
+
+    name: str
+    kwargs: tuple[tuple[str, Any], ...] = ()
+
+    def __call__(self, seed: int) -> Plant:
+        from experiments.plants import make_plant
+
+        return make_plant(self.name, seed=seed, **dict(self.kwargs))
+
+
+def default_plant_factory(name: str, **kwargs: Any) -> PlantFactory:
+    """Factory seed -> fresh plant through experiments.plants.make_plant (picklable)."""
+    from experiments.plants import PLANTS
+
+    if name not in PLANTS:
+        raise ValueError(f"plant: unknown plant {name!r}; choose one of {', '.join(PLANTS)}")
+    return PlantByName(name, tuple(sorted(kwargs.items())))
+
+
+def plant_factory_for(trial: "TrialConfig", /, **kwargs: Any) -> PlantFactory:
+    """The factory of ``trial.plant`` at ``trial.sample_rate_hz`` (sample_period = 1 / rate); ``kwargs``
+    go to the plant's constructor as well (e.g. ``config=ModelConfig(...)`` for the twin)."""
+    return default_plant_factory(trial.plant, sample_period=trial.sample_period, **kwargs)
 
 
 def grid_for_plant(plant: Plant, n: int = 100_000, extend: float = 0.02, seed: int = 0) -> GridSpec:
@@ -182,6 +226,96 @@ def feedback_summary(learner, plant: Plant, targets: NDArray[np.float64], centra
     }
 
 
+_RESULT_ARRAYS = ("samples", "mean", "median", "max", "angular", "radial", "failure_corr", "prototypes")
+_RESULT_FORMAT = "bha-trial-result-v1"
+
+
+def result_state(res: TrialResult) -> dict[str, Any]:
+    """A TrialResult as a state dict (arrays + JSON scalars, learning.state): exact round trip."""
+    from experiments.results import to_jsonable
+
+    k = len(res.errors[0]) if res.errors else 0
+    return {
+        "format": _RESULT_FORMAT,
+        "seed": int(res.seed),
+        **{name: np.array(getattr(res, name), dtype=np.int64 if name in ("samples", "prototypes") else np.float64) for name in _RESULT_ARRAYS},
+        "errors": np.array(res.errors, dtype=np.float64).reshape(len(res.errors), k),
+        "heldout_mean": res.heldout_mean,
+        "heldout_median": res.heldout_median,
+        "feedback": to_jsonable(res.feedback),
+        "feedback_by_alpha": to_jsonable(res.feedback_by_alpha),
+        "learner_path": res.learner_path,
+        "wall_s": float(res.wall_s),
+        "saturated_fraction": float(res.saturated_fraction),
+        "history_x": None if res.history_x is None else np.asarray(res.history_x, dtype=np.float64),
+    }
+
+
+def result_from_state(st: dict[str, Any]) -> TrialResult:
+    """Inverse of :func:`result_state`."""
+    from learning.state import require
+
+    require(st, ("format", "seed", "errors", *_RESULT_ARRAYS), "TrialResult")
+    if st["format"] != _RESULT_FORMAT:
+        raise ValueError(f"resume: not a {_RESULT_FORMAT} result (format {st['format']!r})")
+    lists = {name: [v.item() for v in np.asarray(st[name])] for name in _RESULT_ARRAYS}
+    res = TrialResult(int(st["seed"]), errors=[row.copy() for row in np.asarray(st["errors"], dtype=np.float64)], **lists)
+    res.heldout_mean, res.heldout_median = st.get("heldout_mean"), st.get("heldout_median")
+    res.feedback = st.get("feedback")
+    res.feedback_by_alpha = dict(st.get("feedback_by_alpha") or {})
+    res.learner_path = st.get("learner_path")
+    res.wall_s = float(st.get("wall_s", 0.0))
+    res.saturated_fraction = float(st.get("saturated_fraction", 0.0))
+    h = st.get("history_x")
+    res.history_x = None if h is None else np.asarray(h, dtype=np.float64)
+    return res
+
+
+def trial_stem(config: TrialConfig, index: int) -> str:
+    """File stem of trial ``index``: ``trial_<i>_seed<S>``."""
+    return f"trial_{index}_seed{config.seed + index}"
+
+
+def _config_json(config: TrialConfig) -> Any:
+    """The config as config.json stores it (plain JSON types)."""
+    from experiments.results import to_jsonable
+
+    return json.loads(json.dumps(to_jsonable(config)))
+
+
+class TrialProgress:
+    """Progress of one trial: a tqdm bar on a terminal, else (if ``verbose``) one line per evaluation.
+
+    The bar is ``tqdm(disable=None)``, i.e. off when stderr is not a terminal, so logs are never
+    flooded; evaluation lines then go to stdout (flushed), one per evaluation.
+    """
+
+    def __init__(self, index: int, seed: int, total: int, verbose: bool, start: int = 0) -> None:
+        self.verbose = verbose
+        self.bar = None
+        if verbose:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=start, desc=f"trial {index} seed {seed}", position=index,
+                            disable=None, mininterval=1.0, leave=True, unit="sample", dynamic_ncols=True)
+            if self.bar.disable:
+                self.bar = None
+
+    def samples(self, t: int) -> None:
+        if self.bar is not None:
+            self.bar.update(t - self.bar.n)
+
+    def message(self, text: str) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix_str(text.split(": ", 1)[-1], refresh=True)
+        elif self.verbose:
+            print(text, flush=True)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
 def run_trial(
     config: TrialConfig,
     plant_factory: PlantFactory,
@@ -189,10 +323,40 @@ def run_trial(
     grid: GridSpec | None = None,
     out: Path | None = None,
     progress: Callable[[str], None] | None = None,
+    resume: bool = False,
+    bar: bool = False,
 ) -> TrialResult:
-    """One trial with seed ``config.seed + index``; saves the learner under ``out`` if given."""
+    """One trial with seed ``config.seed + index``; saves the learner and results under ``out`` if given.
+
+    With ``out`` and a plant offering ``get_state``/``set_state``, a checkpoint (learner, exploration,
+    perturbation, plant, partial curves; see experiments.checkpoint) is written at the end of every
+    evaluation. ``resume=True`` returns the saved result of a finished trial, or continues an unfinished
+    one from its last checkpoint to exactly the numbers of an uninterrupted run; without a checkpoint it
+    starts afresh. ``progress`` receives one line per evaluation; ``bar`` shows a tqdm bar on a terminal
+    (and prints the lines when there is none).
+    """
+    from experiments.checkpoint import load_checkpoint, plant_state_from_tree, plant_state_tree, remove_checkpoint, save_checkpoint, supports_state
+    from learning.state import flatten_state, unflatten_state
+
     seed = config.seed + index
+    stem = trial_stem(config, index)
     t0 = time.perf_counter()
+    if resume and out is None:
+        raise ValueError("resume: needs the results folder (out) of the run to resume")
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        result_json = out / f"{stem}_result.json"
+        if resume and result_json.is_file():
+            doc = json.loads(result_json.read_text())
+            if doc.get("config") != _config_json(config):
+                raise ValueError(f"resume: {result_json} was written with another configuration")
+            with np.load(out / doc["npz"], allow_pickle=False) as data:
+                arrays = {k: data[k] for k in data.files}
+            return result_from_state(unflatten_state(doc["result"], arrays))
+        if not resume:
+            result_json.unlink(missing_ok=True)
+            remove_checkpoint(out, stem)
     if grid is None:
         grid = default_grid(config, plant_factory)
     plant = plant_factory(seed)
@@ -200,6 +364,22 @@ def run_trial(
     central = grid_layer(grid) == 1
     batch = bool(config.plant == "cc")  # the CC plant is stateless: feedback may run all targets at once
     res = TrialResult(seed, [], [], [], [], [], [], [], [], [])
+    babbler = GoalBabbler(plant, psi(X), config.babbling, seed=seed, record_every=config.record_every)
+    checkpoints = out is not None and supports_state(plant)
+    elapsed = 0.0  # wall time of earlier, interrupted parts of this trial
+    resumed = False
+    if resume and checkpoints:
+        assert out is not None
+        st = load_checkpoint(out, stem)
+        if st is not None:
+            if st.get("config") != _config_json(config) or st.get("index") != index:
+                raise ValueError(f"resume: the checkpoint of {stem} in {out} was written with another configuration")
+            babbler.load_state_dict(st["babbler"])
+            plant.set_state(plant_state_from_tree(plant, st["plant"]))
+            res = result_from_state(st["result"])
+            elapsed = float(st["wall_s"])
+            resumed = True
+    show = TrialProgress(index, seed, config.samples, bar, start=babbler.t) if bar else None
 
     def hook(t: int, b: GoalBabbler) -> None:
         r: Reached = evaluate(b.llm, plant, X, seconds=config.settle_s)
@@ -213,11 +393,29 @@ def run_trial(
         res.failure_corr.append(pf.failure_corr)
         res.prototypes.append(int(b.llm.size))
         res.errors.append(pf.errors)
+        msg = f"trial {index} seed {seed} t={t}: mean {pf.mean * 100:.2f} cm, median {pf.median * 100:.2f} cm, K={b.llm.size}"
         if progress is not None:
-            progress(f"trial {index} seed {seed} t={t}: mean {pf.mean * 100:.2f} cm, median {pf.median * 100:.2f} cm, K={b.llm.size}")
+            progress(msg)
+        if show is not None:
+            show.message(msg)
+        if checkpoints:
+            assert out is not None
+            save_checkpoint(out, stem, t, {
+                "config": _config_json(config),
+                "index": index,
+                "seed": seed,
+                "wall_s": elapsed + time.perf_counter() - t0,
+                "babbler": b.state_dict(),
+                "plant": plant_state_tree(plant.get_state()),
+                "result": result_state(res),
+            })
 
-    babbler = GoalBabbler(plant, psi(X), config.babbling, seed=seed, record_every=config.record_every)
-    babbler.run(config.samples, eval_every=config.eval_every, hook=hook)
+    try:
+        babbler.run(config.samples - babbler.t, eval_every=config.eval_every, hook=hook, resumed=resumed,
+                    progress=show.samples if show is not None else None, progress_every=500 if show is not None else 0)
+    finally:
+        if show is not None:
+            show.close()
     res.saturated_fraction = babbler.stats.saturated / max(1, babbler.stats.samples)
     if config.heldout > 0:
         Xh = sample_targets(grid, config.heldout, np.random.default_rng(config.heldout_seed))
@@ -232,12 +430,12 @@ def run_trial(
             res.feedback_by_alpha[f"{a:g}"] = s
     if babbler.stats.history_x:
         res.history_x = np.array(babbler.stats.history_x)
-    res.wall_s = time.perf_counter() - t0
+    res.wall_s = elapsed + time.perf_counter() - t0
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        path = out / f"trial_{index}_seed{seed}.npz"
+        path = out / f"{stem}.npz"
+        buf = io.BytesIO()
         babbler.llm.save(
-            path,
+            buf,
             grid_radii=np.array(grid.radii),
             grid_polar=np.array(grid.polar),
             psi_home=babbler.psi_home,
@@ -245,9 +443,10 @@ def run_trial(
             samples=np.array(babbler.t),
             seed=np.array(seed),
         )
+        atomic_write_bytes(path, buf.getvalue())
         res.learner_path = str(path)
-        np.savez(
-            out / f"trial_{index}_seed{seed}_curves.npz",
+        atomic_savez(
+            out / f"{stem}_curves.npz",
             samples=np.array(res.samples),
             mean=np.array(res.mean),
             median=np.array(res.median),
@@ -255,10 +454,16 @@ def run_trial(
             angular=np.array(res.angular),
             radial=np.array(res.radial),
             failure_corr=np.array(res.failure_corr),
+            prototypes=np.array(res.prototypes),
             errors=np.array(res.errors),
             targets=X,
             history_x=res.history_x if res.history_x is not None else np.zeros((0, 3)),
         )
+        # The trial's complete result: npz first, then the json naming it (the commit point of --resume).
+        meta, arrays = flatten_state(result_state(res))
+        atomic_savez(out / f"{stem}_result.npz", **arrays)
+        atomic_write_json(out / f"{stem}_result.json", {"config": _config_json(config), "npz": f"{stem}_result.npz", "result": meta})
+        remove_checkpoint(out, stem)
     return res
 
 
@@ -395,32 +600,75 @@ def plot_samples(result: TrialResult, targets: NDArray[np.float64], path: Path) 
     plt.close(fig)
 
 
+def _picklable(*objs: Any) -> bool:
+    """Whether ``objs`` can be sent to a worker process (spawn pickles the task)."""
+    import pickle
+
+    try:
+        pickle.dumps(objs)
+    except (pickle.PicklingError, AttributeError, TypeError):
+        return False
+    return True
+
+
 def run_experiment(
     config: TrialConfig,
     plant_factory: PlantFactory | None = None,
     out: Path | None = None,
     grid: GridSpec | None = None,
     progress: Callable[[str], None] | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    bar: bool = False,
 ) -> tuple[list[TrialResult], GridSpec]:
-    """All trials of ``config``; writes the results folder when ``out`` is given."""
-    factory = plant_factory or default_plant_factory(config.plant)
+    """All trials of ``config``, in parallel processes; writes the results folder when ``out`` is given.
+
+    Args:
+        plant_factory: seed -> plant; default ``plant_factory_for(config)`` (``config.plant`` at
+            ``config.sample_rate_hz``).
+        workers: processes (default: the number of cores, at most one per trial). Trial i always uses
+            seed ``config.seed + i``, so the numbers do not depend on ``workers``. The factory and
+            ``progress`` are sent to the workers: with ``workers=None`` and an unpicklable one (a
+            lambda) the trials run in this process; an explicit ``workers > 1`` then raises ValueError.
+        resume: continue the run in ``out``: finished trials are loaded from their saved results,
+            unfinished ones continue from their last checkpoint (see :func:`run_trial`). The folder's
+            config.json must match ``config``; its grid.json is reused.
+        bar: a tqdm progress bar per trial when stderr is a terminal, else one line per evaluation.
+    """
+    from experiments.parallel import default_workers, run_parallel
+
+    factory = plant_factory or plant_factory_for(config)
+    if workers is not None and (int(workers) != workers or workers < 1):
+        raise ValueError(f"workers: need an integer >= 1, got {workers!r}")
+    if resume:
+        if out is None:
+            raise ValueError("resume: needs the results folder (out) of the run to resume")
+        cfg_file, grid_file = Path(out) / "config.json", Path(out) / "grid.json"
+        if cfg_file.is_file():
+            if json.loads(cfg_file.read_text()) != _config_json(config):
+                raise ValueError(f"resume: {cfg_file} differs from this run's configuration (same options as the run to resume?)")
+            if grid is None and grid_file.is_file():
+                grid = GridSpec.from_dict(json.loads(grid_file.read_text()))
     if grid is None:
         grid = default_grid(config, factory)
-    results = []
-    for i in range(config.trials):
-        results.append(run_trial(config, factory, i, grid=grid, out=out, progress=progress))
-    used_grid = grid
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "config.json").write_text(json.dumps(config.to_dict(), indent=1))
-        (out / "grid.json").write_text(json.dumps(used_grid.to_dict(), indent=1))
+        out = Path(out)
+        atomic_write_json(out / "config.json", _config_json(config))
+        atomic_write_json(out / "grid.json", grid.to_dict())
+    tasks = [(config, factory, i, grid, out, progress, resume, bar) for i in range(config.trials)]
+    if workers is None:
+        workers = default_workers() if _picklable(factory, progress) else 1
+    elif workers > 1 and config.trials > 1 and not _picklable(factory, progress):
+        raise ValueError("workers: the plant factory or progress callback cannot be sent to worker processes; use workers=1")
+    results = run_parallel(run_trial, tasks, workers=min(int(workers), max(1, config.trials)))
+    if out is not None:
         doc = {"trials": [r.to_json() for r in results], "summary": summarise(results)}
-        (out / "results.json").write_text(json.dumps(doc, indent=1))
-        (out / "table.txt").write_text(table(results) + "\n")
+        atomic_write_json(out / "results.json", doc)
+        atomic_write_text(out / "table.txt", table(results) + "\n")
         plot_curves(results, out / "curves.png")
         plot_histograms(results, out / "histograms.png")
-        plot_samples(results[0], target_grid(used_grid), out / "samples.png")
-    return results, used_grid
+        plot_samples(results[0], target_grid(grid), out / "samples.png")
+    return results, grid
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -431,6 +679,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("results/babble"), help="results folder")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument("--eval-every", type=int, default=None, help="evaluation interval (default 9000, quick 1000)")
+    parser.add_argument("--rate-hz", type=float, default=TrialConfig().sample_rate_hz,
+                        help="learner's sample rate [Hz] (default 5, Sec. IV-A); the plant's sample period is 1/HZ "
+                        "(on the twin a multiple of its 20 ms controller period)")
+    parser.add_argument("--workers", type=int, default=None, help="parallel trial processes (default: number of cores)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue an interrupted run in --out (same options): finished trials are loaded, "
+                        "unfinished ones continue from their last checkpoint (written at every evaluation)")
     parser.add_argument("--feedback", action=argparse.BooleanOptionalAction, default=True, help="run the Sec. IV-C feedback protocol at the end")
     parser.add_argument(
         "--alpha", type=float, nargs="+", default=[FeedbackConfig().alpha],
@@ -456,6 +711,7 @@ def config_from_args(args: argparse.Namespace) -> TrialConfig:
         feedback=bool(args.feedback),
         heldout=args.heldout if args.heldout is not None else (100 if quick else 500),
         grid_samples=20_000 if quick else 100_000,
+        sample_rate_hz=args.rate_hz,
         babbling=replace(BabblingConfig(), rate=args.rate, max_weight=args.max_weight, rate_half_life=args.rate_half_life),
         feedback_config=replace(FeedbackConfig(), alpha=args.alpha[0]),
         feedback_alphas=tuple(args.alpha[1:]),
@@ -465,9 +721,8 @@ def config_from_args(args: argparse.Namespace) -> TrialConfig:
 def run(args: argparse.Namespace) -> int:
     config = config_from_args(args)
     if args.write_grid is not None:
-        spec = default_grid(config, default_plant_factory(config.plant))
-        args.write_grid.parent.mkdir(parents=True, exist_ok=True)
-        args.write_grid.write_text(json.dumps(spec.to_dict(), indent=1))
+        spec = default_grid(config, plant_factory_for(config))
+        atomic_write_json(args.write_grid, spec.to_dict())
         print(json.dumps(spec.to_dict()) if args.json else f"grid written to {args.write_grid}: {spec}")
         return 0
     grid = None
@@ -476,8 +731,7 @@ def run(args: argparse.Namespace) -> int:
             grid = GridSpec.from_dict(json.loads(args.grid.read_text()))
         except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
             raise ValueError(f"--grid: cannot read a grid from {args.grid} ({exc})") from None
-    progress = None if args.json else print
-    results, _ = run_experiment(config, out=args.out, grid=grid, progress=progress)
+    results, _ = run_experiment(config, out=args.out, grid=grid, workers=args.workers, resume=bool(args.resume), bar=not args.json)
     if args.json:
         print(json.dumps({"trials": [r.to_json() for r in results], "summary": summarise(results)}))
     else:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import json
 import time
 from typing import Any, Callable
@@ -42,17 +43,30 @@ BENCHES: dict[str, str] = {
     "cc": "experiments.bench:bench_cc",
     "twin": "experiments.bench_twin:bench_twin",
     "learner": "experiments.bench_learner:bench_learner",
+    "trial": "experiments.bench_trial:bench_trial",
 }
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("name", choices=sorted(BENCHES), help="what to benchmark")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument(
+        "--samples", type=int, default=None,
+        help="sample count for benchmarks that take one (trial: babbling samples, default 90000; twin: timed steps)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     module, func = BENCHES[args.name].split(":")
-    result = getattr(importlib.import_module(module), func)()
+    fn = getattr(importlib.import_module(module), func)
+    kwargs: dict[str, Any] = {}
+    if args.samples is not None:
+        if "samples" not in inspect.signature(fn).parameters:
+            raise ValueError(f"--samples: benchmark {args.name!r} takes no sample count")
+        if args.samples < 1:
+            raise ValueError(f"--samples: need >= 1, got {args.samples}")
+        kwargs["samples"] = args.samples
+    result = fn(**kwargs)
     if args.json:
         print(json.dumps(result))
     else:

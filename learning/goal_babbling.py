@@ -195,34 +195,139 @@ class GoalBabbler:
         self._prev_psi = psi_point(obs.x)
         self._prev_q = np.asarray(obs.q, dtype=np.float64)
 
+    # -- state capture (resumable runs) -------------------------------------------------------------
+    def state_dict(self) -> dict[str, object]:
+        """Everything that determines the learner's future, as arrays + JSON scalars.
+
+        Includes the map, the exploration and perturbation (with their rng streams), the previous
+        sample's values the next weight depends on, t and the statistics. The plant's state is not
+        included: capture it with the plant's own ``get_state()``.
+        """
+        from learning.state import optional_array
+
+        st = self.stats
+        hist = np.array(st.history_x, dtype=np.float64).reshape(-1, 3)
+        return {
+            "format": _STATE_FORMAT,
+            "config": self.config.to_dict(),
+            "record_every": self.record_every,
+            "learning": bool(self.learning),
+            "t": int(self.t),
+            "stats": {
+                "samples": int(st.samples),
+                "home_samples": int(st.home_samples),
+                "saturated": int(st.saturated),
+                "weight_sum": float(st.weight_sum),
+                "history_x": hist,
+            },
+            "q_home": self.q_home.copy(),
+            "psi_home": np.array(self.psi_home, dtype=np.float64),
+            "prev_q_star": self._prev_q_star.copy(),
+            "prev_target": optional_array(self._prev_target),
+            "prev_psi": np.array(self._prev_psi, dtype=np.float64),
+            "prev_q": self._prev_q.copy(),
+            "llm": self.llm.state_dict(),
+            "exploration": self.exploration.state_dict(),
+            "perturbation": self.perturbation.state_dict(),
+        }
+
+    def load_state_dict(self, state: dict[str, object]) -> None:
+        """Restore a state from :meth:`state_dict`; the babbler must have the same config and targets.
+
+        Raises ValueError when the state was taken with another configuration.
+        """
+        from learning.state import as_float_array, require
+
+        keys = ("format", "config", "record_every", "learning", "t", "stats", "q_home", "psi_home", "prev_q_star",
+                "prev_target", "prev_psi", "prev_q", "llm", "exploration", "perturbation")
+        st = require(state, keys, "GoalBabbler")
+        if st["format"] != _STATE_FORMAT:
+            raise ValueError(f"state: not a {_STATE_FORMAT} state (format {st['format']!r})")
+        if _jsonish(st["config"]) != _jsonish(self.config.to_dict()):
+            raise ValueError(f"state: babbling config {st['config']} differs from this babbler's {self.config.to_dict()}")
+        m = self.q_home.size
+        stats = require(st["stats"], ("samples", "home_samples", "saturated", "weight_sum", "history_x"), "BabblingStats")
+        self.llm.load_state_dict(st["llm"])  # type: ignore[arg-type]
+        self.exploration.load_state_dict(st["exploration"])  # type: ignore[arg-type]
+        self.perturbation.load_state_dict(st["perturbation"])  # type: ignore[arg-type]
+        self.record_every = int(st["record_every"])  # type: ignore[arg-type]
+        self.learning = bool(st["learning"])
+        self.t = int(st["t"])  # type: ignore[arg-type]
+        hist = np.array(stats["history_x"], dtype=np.float64).reshape(-1, 3)
+        self.stats = BabblingStats(
+            samples=int(stats["samples"]),
+            home_samples=int(stats["home_samples"]),
+            saturated=int(stats["saturated"]),
+            weight_sum=float(stats["weight_sum"]),
+            history_x=[row.copy() for row in hist],
+        )
+        self.q_home = as_float_array(st["q_home"], "q_home", (m,))
+        self.psi_home = as_float_array(st["psi_home"], "psi_home", (3,))
+        self.exploration.psi_home = self.psi_home
+        self._prev_q_star = as_float_array(st["prev_q_star"], "prev_q_star", (m,))
+        self._prev_target = None if st["prev_target"] is None else as_float_array(st["prev_target"], "prev_target", (3,))
+        self._prev_psi = as_float_array(st["prev_psi"], "prev_psi", (3,))
+        self._prev_q = as_float_array(st["prev_q"], "prev_q", (m,))
+
     def run(
         self,
         samples: int,
         eval_every: int = 9000,
         hook: Callable[[int, "GoalBabbler"], None] | None = None,
         progress: Callable[[int], None] | None = None,
+        progress_every: int = 0,
+        resumed: bool = False,
     ) -> None:
         """Run ``samples`` samples; call ``hook(t, self)`` at t = 0, every ``eval_every`` and at the end.
 
         After each hook call except the last the plant is :meth:`resume` d, so a hook may move the
         plant freely (evaluations, Sec. IV-A: "learning was interrupted").
+
+        Args:
+            progress: called as ``progress(t)`` after every ``eval_every`` block (and every
+                ``progress_every`` samples if > 0), before the hook.
+            resumed: the learner and plant were restored from a checkpoint taken at the end of the
+                hook call for the current t: that hook is not repeated, but the plant is
+                :meth:`resume` d exactly as after it, so the run continues as if never interrupted.
         """
         if int(samples) != samples or samples < 0:
             raise ValueError(f"samples: need an integer >= 0, got {samples}")
         if int(eval_every) != eval_every or eval_every < 1:
             raise ValueError(f"eval_every: need an integer >= 1, got {eval_every}")
+        if int(progress_every) != progress_every or progress_every < 0:
+            raise ValueError(f"progress_every: need an integer >= 0, got {progress_every}")
         end = self.t + int(samples)
-        if hook is not None:
-            hook(self.t, self)
+        if hook is not None or resumed:
+            if hook is not None and not resumed:
+                hook(self.t, self)
             if self.t < end:
                 self.resume()
+        every = int(progress_every) if progress is not None else 0
         while self.t < end:
             stop = min(end, (self.t // eval_every + 1) * eval_every)
-            while self.t < stop:
-                self.step()
+            if every:
+                while self.t < stop:
+                    self.step()
+                    if self.t % every == 0 and self.t < stop:
+                        progress(self.t)  # type: ignore[misc]
+            else:
+                while self.t < stop:
+                    self.step()
             if progress is not None:
                 progress(self.t)
             if hook is not None:
                 hook(self.t, self)
                 if self.t < end:
                     self.resume()
+
+
+_STATE_FORMAT = "bha-goal-babbling-state-v1"
+
+
+def _jsonish(v: object) -> object:
+    """Config dicts compared as JSON would store them (tuples as lists)."""
+    if isinstance(v, dict):
+        return {k: _jsonish(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_jsonish(x) for x in v]
+    return v

@@ -23,11 +23,13 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 _FORMAT = "bha-llm-v1"
+_STATE_FORMAT = "bha-llm-state-v1"
 
 
 def _vec(v: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
@@ -223,14 +225,60 @@ class LocalLinearMap:
             A += np.multiply.outer((2.0 * rate * weight) * rz.reshape(-1), e)
         return err
 
+    # -- state capture (resumable runs) -------------------------------------------------------------
+    def state_dict(self) -> dict[str, object]:
+        """Everything that determines the map's future, as arrays + JSON scalars (learning.state).
+
+        The storage capacity is kept too, so a restored map allocates exactly the same buffers.
+        """
+        return {
+            "format": _STATE_FORMAT,
+            "n_in": self.n_in,
+            "n_out": self.n_out,
+            "radius": self.radius,
+            "size": self.size,
+            "capacity": int(self._P.shape[0]),
+            "prototypes": self._P[: self.size].copy(),
+            "blocks": self._A[: self.size].copy(),
+        }
+
+    def load_state_dict(self, state: dict[str, object]) -> None:
+        """Restore a state from :meth:`state_dict` (in place; dimensions must match)."""
+        from learning.state import require
+
+        st = require(state, ("format", "n_in", "n_out", "radius", "size", "capacity", "prototypes", "blocks"), "LocalLinearMap")
+        if st["format"] != _STATE_FORMAT:
+            raise ValueError(f"state: not a {_STATE_FORMAT} state (format {st['format']!r})")
+        if (int(st["n_in"]), int(st["n_out"])) != (self.n_in, self.n_out):
+            raise ValueError(f"state: map dimensions {st['n_in']}->{st['n_out']} differ from {self.n_in}->{self.n_out}")
+        k, cap = int(st["size"]), int(st["capacity"])
+        P = np.asarray(st["prototypes"], dtype=np.float64)
+        A = np.asarray(st["blocks"], dtype=np.float64)
+        if not (1 <= k <= cap) or P.shape != (k, self.n_in) or A.shape != (k, self.n_in + 1, self.n_out):
+            raise ValueError(f"state: inconsistent map state (size {k}, capacity {cap}, shapes {P.shape}, {A.shape})")
+        radius = float(st["radius"])  # type: ignore[arg-type]
+        if not (math.isfinite(radius) and radius > 0):
+            raise ValueError(f"state: radius must be > 0, got {radius}")
+        self.radius = radius
+        self._inv_d = 1.0 / radius
+        self._P = np.zeros((cap, self.n_in))
+        self._A = np.zeros((cap, self.n_in + 1, self.n_out))
+        self._Z = np.zeros((cap, self.n_in + 1))
+        self._P[:k] = P
+        self._A[:k] = A
+        self.size = k
+
     # -- persistence ---------------------------------------------------------------------------------
-    def save(self, path: str | Path, **meta: ArrayLike) -> None:
-        """Write the state as an npz file (no pickle); ``meta`` arrays are stored alongside."""
+    def save(self, path: str | Path | BinaryIO, **meta: ArrayLike) -> None:
+        """Write the state as an npz file (no pickle); ``meta`` arrays are stored alongside.
+
+        ``path`` may also be a writable binary file object (e.g. a BytesIO for an atomic write).
+        """
         for key in meta:
             if key in _RESERVED:
                 raise ValueError(f"meta: key {key!r} is reserved")
         np.savez(
-            Path(path),
+            path if hasattr(path, "write") else Path(path),  # type: ignore[arg-type]
             format=np.array(_FORMAT),
             prototypes=self.prototypes,
             weights=self.weights,

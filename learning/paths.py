@@ -103,6 +103,41 @@ class Exploration:
         self.movements = 0  # endpoints reached
         self.homes = 0  # go-home movements started
 
+    def state_dict(self) -> dict[str, object]:
+        """The generator's state (mode, current target/command, endpoint, counters, rng)."""
+        from learning.state import optional_array, rng_state
+
+        return {
+            "mode": int(self.mode),
+            "psi_star": optional_array(self.psi_star),
+            "endpoint_index": int(self.endpoint_index),
+            "q_star": optional_array(self.q_star),
+            "movements": int(self.movements),
+            "homes": int(self.homes),
+            "rng": rng_state(self._rng),
+        }
+
+    def load_state_dict(self, state: dict[str, object]) -> None:
+        """Restore a state from :meth:`state_dict` (same targets, psi_home, q_home)."""
+        from learning.state import as_float_array, require, set_rng_state
+
+        st = require(state, ("mode", "psi_star", "endpoint_index", "q_star", "movements", "homes", "rng"), "Exploration")
+        mode = int(st["mode"])  # type: ignore[arg-type]
+        if mode not in (GOAL, HOME):
+            raise ValueError(f"state: Exploration mode must be {GOAL} or {HOME}, got {mode}")
+        idx = int(st["endpoint_index"])  # type: ignore[arg-type]
+        if not (-1 <= idx < len(self.targets)):
+            raise ValueError(f"state: endpoint_index {idx} outside the {len(self.targets)} targets")
+        n, m = self.targets.shape[1], self.q_home.size
+        set_rng_state(self._rng, st["rng"])  # type: ignore[arg-type]
+        self.mode = mode
+        self.psi_star = None if st["psi_star"] is None else as_float_array(st["psi_star"], "psi_star", (n,))
+        self.endpoint_index = idx
+        self.endpoint = None if idx < 0 else self.targets[idx]
+        self.q_star = None if st["q_star"] is None else as_float_array(st["q_star"], "q_star", (m,))
+        self.movements = int(st["movements"])  # type: ignore[arg-type]
+        self.homes = int(st["homes"])  # type: ignore[arg-type]
+
     def _new_endpoint(self) -> None:
         k = len(self.targets)
         if self.endpoint_index < 0:

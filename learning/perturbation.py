@@ -74,6 +74,28 @@ class Perturbation:
         self.A: NDArray[np.float64] = self._e[:na].reshape(self.m, self.n)
         self.b: NDArray[np.float64] = self._e[na:]
 
+    def state_dict(self) -> dict[str, object]:
+        """Current entries, the block of pre-drawn increments and its position, and the rng."""
+        from learning.state import rng_state
+
+        return {"entries": self._e.copy(), "buffer": self._buf.copy(), "index": int(self._i), "rng": rng_state(self._rng)}
+
+    def load_state_dict(self, state: dict[str, object]) -> None:
+        """Restore a state from :meth:`state_dict` (same m, n and amplitudes)."""
+        from learning.state import as_float_array, require, set_rng_state
+
+        st = require(state, ("entries", "buffer", "index", "rng"), "Perturbation")
+        e = as_float_array(st["entries"], "entries", self._e.shape)
+        buf = np.array(st["buffer"], dtype=np.float64)
+        if buf.ndim != 2 or buf.shape[1] != e.size:
+            raise ValueError(f"state: buffer expected shape (N, {e.size}), got {buf.shape}")
+        i = int(st["index"])  # type: ignore[arg-type]
+        if not (0 <= i <= buf.shape[0]):
+            raise ValueError(f"state: index {i} outside the buffer of {buf.shape[0]} steps")
+        set_rng_state(self._rng, st["rng"])  # type: ignore[arg-type]
+        self._e, self._buf, self._i = e, buf, i
+        self._split()
+
     def step(self) -> None:
         """Advance the random walk by one sample (A_t, b_t -> A_{t+1}, b_{t+1})."""
         if self._i >= self._buf.shape[0]:

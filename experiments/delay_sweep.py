@@ -1,0 +1,240 @@
+"""Learner testing under realistic delays (issue #5 item 4): sample rate x actuator lag on the twin.
+
+Each setting is one goal-babbling run (``experiments.babble.run_trial``, Table II learner, same seed and
+grid for all) on a TwinPlant with
+
+* sample rate r: the learner's sample period 1/r (the paper's robot: 5 Hz, Sec. IV-A). A lower rate gives
+  the length controller more time per sample, so the observed q_t, x_t are closer to equilibrium;
+* actuator lag tau: the chamber-pressure time constant of the twin (``TwinParams.pressure_tau``,
+  first-order valve + hose filling, default 0.15 s), set through a ``ModelConfig`` variant.
+
+Learning speed is measured per *sample* (the budget the learner spends) and, in the plot, also per
+*simulated second* of robot time. Settings run in parallel processes (``experiments.parallel``), each
+with its own results subfolder, checkpoints and ``--resume``.
+
+Output folder: config.json, sweep.json (all curves and finals), table.md, final_vs_rate.png,
+curves.png, and ``rate<r>_lag<tau>/`` per setting (the babble trial files).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from experiments.babble import TrialConfig, TrialResult, default_grid, plant_factory_for, run_trial
+
+
+@dataclass(frozen=True)
+class DelaySweepConfig:
+    """The sweep grid and the trial protocol of every setting."""
+
+    rates_hz: tuple[float, ...] = (1.0, 2.0, 5.0, 10.0)  # [Hz] learner sample rates; 5 Hz = paper, Sec. IV-A
+    lags_s: tuple[float, ...] = (0.15, 0.6, 1.5)  # [s] chamber-pressure time constant; 0.15 s = twin default
+    samples: int = 10_000  # babbling samples per setting (the paper's full budget is 90 000)
+    eval_every: int = 2_000  # evaluation interval [samples]
+    settle_s: float = 20.0  # [s] hold time of each evaluation target, Sec. IV-A
+    seed: int = 0  # trial seed (the same for every setting: differences come from rate and lag only)
+    trials: int = 1  # trials per setting (seeds seed .. seed + trials - 1)
+    grid_samples: int = 100_000  # commands used to derive the target grid (on the CC plant)
+    heldout: int = 0  # held-out targets per trial (0 = none)
+    babbling_rate: float = 0.05  # learning rate eta, Table II
+    trial: TrialConfig = field(default_factory=lambda: TrialConfig(plant="twin", feedback=False))
+
+    def __post_init__(self) -> None:
+        for name in ("rates_hz", "lags_s"):
+            vals = getattr(self, name)
+            if not vals or not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in vals):
+                raise ValueError(f"{name}: need a non-empty tuple of finite values > 0, got {vals!r}")
+        for name in ("samples", "eval_every", "trials", "grid_samples"):
+            v = getattr(self, name)
+            if int(v) != v or v < 1:
+                raise ValueError(f"{name}: need an integer >= 1, got {v!r}")
+        if not (math.isfinite(self.settle_s) and self.settle_s > 0):
+            raise ValueError(f"settle_s: need a finite hold time > 0 s, got {self.settle_s!r}")
+        if int(self.heldout) != self.heldout or self.heldout < 0:
+            raise ValueError(f"heldout: need an integer >= 0, got {self.heldout!r}")
+
+    def trial_config(self, rate_hz: float) -> TrialConfig:
+        """The babble trial of one setting (the lag lives in the plant factory)."""
+        return replace(
+            self.trial, plant="twin", samples=self.samples, eval_every=self.eval_every, settle_s=self.settle_s,
+            seed=self.seed, trials=1, grid_samples=self.grid_samples, heldout=self.heldout, sample_rate_hz=float(rate_hz),
+            babbling=replace(self.trial.babbling, rate=self.babbling_rate),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def quick_config(**overrides: Any) -> DelaySweepConfig:
+    """Tiny sweep for tests: 2 rates x 2 lags, 60 samples, 0.4 s evaluation holds, small grid derivation."""
+    base = dict(rates_hz=(2.0, 10.0), lags_s=(0.15, 1.5), samples=60, eval_every=30, settle_s=0.4, grid_samples=20_000)
+    base.update(overrides)
+    return DelaySweepConfig(**base)
+
+
+def setting_name(rate_hz: float, lag_s: float) -> str:
+    return f"rate{rate_hz:g}hz_lag{lag_s:g}s"
+
+
+def _setting_factory(trial: TrialConfig, lag_s: float):
+    from bha_twin.twin_params import ModelConfig, default_params
+
+    model = ModelConfig(params=replace(default_params(), pressure_tau=float(lag_s)))
+    return plant_factory_for(trial, config=model)
+
+
+@dataclass
+class SettingResult:
+    rate_hz: float
+    lag_s: float
+    trials: list[TrialResult]
+
+    def summary(self) -> dict[str, Any]:
+        mean = np.array([r.mean for r in self.trials])  # (trials, evaluations)
+        median = np.array([r.median for r in self.trials])
+        samples = list(self.trials[0].samples)
+        period = 1.0 / self.rate_hz
+        first_below = _samples_to_reach(samples, mean.mean(axis=0), 0.05)
+        return {
+            "rate_hz": self.rate_hz,
+            "lag_s": self.lag_s,
+            "samples": samples,
+            "robot_time_s": [s * period for s in samples],
+            "mean_m": mean.mean(axis=0).tolist(),
+            "median_m": median.mean(axis=0).tolist(),
+            "final_mean_m": float(mean[:, -1].mean()),
+            "final_mean_std_m": float(mean[:, -1].std()),
+            "final_median_m": float(median[:, -1].mean()),
+            "samples_to_5cm": first_below,
+            "saturated_fraction": float(np.mean([r.saturated_fraction for r in self.trials])),
+            "prototypes": int(np.mean([r.prototypes[-1] for r in self.trials])),
+            "wall_s": float(sum(r.wall_s for r in self.trials)),
+        }
+
+
+def _samples_to_reach(samples: list[int], curve: np.ndarray, level: float) -> int | None:
+    """First evaluated sample count at which the mean error is <= level (learning speed), or None."""
+    for s, v in zip(samples, curve):
+        if np.isfinite(v) and v <= level:
+            return int(s)
+    return None
+
+
+def run_delay_sweep(
+    config: DelaySweepConfig = DelaySweepConfig(),
+    out: Path | None = None,
+    workers: int | None = None,
+    resume: bool = False,
+    bar: bool = False,
+) -> list[dict[str, Any]]:
+    """Run every (rate, lag, trial) in parallel; write the results folder if ``out``; return the summaries.
+
+    ``resume`` continues an interrupted sweep in ``out`` (finished settings are loaded, unfinished ones
+    continue from their last checkpoint).
+    """
+    from bha_twin.io import atomic_write_json, atomic_write_text
+    from experiments.parallel import run_parallel
+    from experiments.results import to_jsonable
+
+    if resume and out is None:
+        raise ValueError("resume: needs the results folder (out) of the sweep to resume")
+    import json
+
+    from learning.workspace import GridSpec
+
+    base = config.trial_config(config.rates_hz[0])
+    grid = None
+    if resume:
+        assert out is not None
+        cfg_file, grid_file = Path(out) / "config.json", Path(out) / "grid.json"
+        if cfg_file.is_file() and json.loads(cfg_file.read_text()) != json.loads(json.dumps(to_jsonable(config))):
+            raise ValueError(f"resume: {cfg_file} differs from this sweep's configuration (same options as the sweep to resume?)")
+        if grid_file.is_file():
+            grid = GridSpec.from_dict(json.loads(grid_file.read_text()))
+    if grid is None:
+        grid = default_grid(base, plant_factory_for(base))
+    settings = [(r, lag) for r in config.rates_hz for lag in config.lags_s]
+    tasks = []
+    for k, (r, lag) in enumerate(settings):
+        trial = config.trial_config(r)
+        sub = None if out is None else Path(out) / setting_name(r, lag)
+        for i in range(config.trials):
+            tasks.append((trial, _setting_factory(trial, lag), i, grid, sub, None, resume, bar))
+    if out is not None:
+        out = Path(out)
+        atomic_write_json(out / "config.json", to_jsonable(config))
+        atomic_write_json(out / "grid.json", grid.to_dict())
+    flat = run_parallel(run_trial, tasks, workers=workers)
+    results = [SettingResult(r, lag, flat[k * config.trials : (k + 1) * config.trials]) for k, (r, lag) in enumerate(settings)]
+    rows = [s.summary() for s in results]
+    if out is not None:
+        atomic_write_json(out / "sweep.json", {"config": to_jsonable(config), "settings": rows})
+        atomic_write_text(out / "table.md", sweep_table(rows) + "\n")
+        plot_sweep(rows, out)
+    return rows
+
+
+def sweep_table(rows: list[dict[str, Any]]) -> str:
+    """Markdown table: one row per setting."""
+    from experiments.results import markdown_table
+
+    header = ["rate [Hz]", "lag tau [s]", "samples", "robot time [min]", "final mean E^X [cm]", "final median [cm]",
+              "samples to mean <= 5 cm", "saturated [%]", "prototypes"]
+    body = [
+        [f"{r['rate_hz']:g}", f"{r['lag_s']:g}", r["samples"][-1], f"{r['robot_time_s'][-1] / 60:.1f}",
+         f"{r['final_mean_m'] * 100:.2f}", f"{r['final_median_m'] * 100:.2f}",
+         "-" if r["samples_to_5cm"] is None else r["samples_to_5cm"], f"{r['saturated_fraction'] * 100:.1f}", r["prototypes"]]
+        for r in rows
+    ]
+    return markdown_table(header, body)
+
+
+def plot_sweep(rows: list[dict[str, Any]], out: Path) -> None:
+    """final_vs_rate.png (final mean E^X vs rate, one line per lag) and curves.png (per setting)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    lags = sorted({r["lag_s"] for r in rows})
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for lag in lags:
+        rr = sorted((r for r in rows if r["lag_s"] == lag), key=lambda r: r["rate_hz"])
+        ax.plot([r["rate_hz"] for r in rr], [r["final_mean_m"] * 100 for r in rr], "-o", label=f"lag tau = {lag:g} s")
+    ax.set_xscale("log")
+    ax.set_xlabel("sample rate [Hz]")
+    ax.set_ylabel(f"final mean $E^X$ [cm] after {rows[0]['samples'][-1]} samples")
+    ax.set_title("Twin: learning under delays")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "final_vs_rate.png", dpi=110)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+    cmap = plt.get_cmap("viridis")
+    rates = sorted({r["rate_hz"] for r in rows})
+    styles = ["-", "--", ":", "-."]
+    for r in rows:
+        c = cmap(rates.index(r["rate_hz"]) / max(1, len(rates) - 1))
+        ls = styles[lags.index(r["lag_s"]) % len(styles)]
+        lab = f"{r['rate_hz']:g} Hz, tau {r['lag_s']:g} s"
+        axes[0].plot(r["samples"], np.array(r["mean_m"]) * 100, ls, color=c, marker="o", ms=3, label=lab)
+        axes[1].plot(np.array(r["robot_time_s"]) / 60, np.array(r["mean_m"]) * 100, ls, color=c, marker="o", ms=3, label=lab)
+    axes[0].set_xlabel("samples t")
+    axes[1].set_xlabel("robot time [min]")
+    for a in axes:
+        a.set_yscale("log")
+        a.set_ylabel("mean $E^X$ [cm]")
+        a.grid(True, which="both", alpha=0.3)
+    axes[0].set_title("learning curve per sample")
+    axes[1].set_title("learning curve per robot time")
+    axes[1].legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(out / "curves.png", dpi=110)
+    plt.close(fig)
