@@ -1,0 +1,501 @@
+"""`bha render`: offscreen videos of the MuJoCo twin (no screen needed).
+
+Four kinds, each a plain function with a :class:`RenderConfig`:
+
+- ``babble``   goal babbling (Sec. III) on the twin: the trunk, the current target psi*_t (red), the
+               reached effector x_t (blue) and a trail of recent effector positions (green);
+- ``grid``     the evaluation on the K = 120 targets (Sec. IV-A): targets red, reached points blue,
+               as Fig. 7 (right); also a png with the 3-D grids;
+- ``feedback`` Cartesian feedback control (Sec. IV-C, 5 s feedforward + 15 s loop) on a few targets;
+- ``posture``  a posture command being settled by the length controller (up to 20 s, Sec. II-A).
+
+Frames show the ``side`` and ``top`` cameras of ``models/scene.xml`` side by side; a frame is taken
+every ``every``-th sample (0.2 s of simulated time each). The scene is a separate MjModel loaded from
+scene.xml; each frame copies the twin's joint positions into it (the default twin model only:
+another model variant has another nq and is refused). Without ``--learner`` the grid and feedback
+videos first babble ``pretrain`` samples (not rendered) to get an inverse estimate.
+
+The OpenGL backend is chosen (EGL, then OSMesa) before mujoco is imported; with neither, the command
+stops with a clear error.
+
+Example:  bha render babble --samples 1500 --every 2 --out results/render
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections import deque
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Callable, Iterable, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bha_twin.rendering import REACHED_RGBA, TARGET_RGBA, TRAIL_RGBA, Marker, OffscreenRenderer, write_video
+
+KINDS = ("babble", "grid", "feedback", "posture")
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """What to render and how."""
+
+    kind: str = "babble"  # babble | grid | feedback | posture
+    samples: int = 1500  # babble: samples rendered (0.2 s each; 1500 = 5 min of robot time)
+    every: int = 2  # a frame every n-th sample
+    seed: int = 0  # seed of the twin's noise and of the babbler / target choice
+    learner: Path | None = None  # learner npz (bha babble output); None = pretrain
+    pretrain: int = 3000  # grid/feedback without a learner: babbling samples before rendering
+    grid_samples: int = 100_000  # random commands used to derive the target grid (CC plant)
+    targets: int = 4  # feedback: number of grid targets shown
+    max_targets: int | None = None  # grid: only the first N of the 120 targets (None = all)
+    grid_frames: int = 2  # grid: frames per target (during its 20 s hold)
+    postures: int = 2  # posture: number of postures settled one after the other
+    settle_s: float = 20.0  # [s] hold per target / posture (Sec. II-B, IV-A)
+    width: int = 400  # [px] per camera view
+    height: int = 304  # [px] (a multiple of 8 for the video codec)
+    cameras: tuple[str, ...] = ("side", "top")
+    fps: float = 25.0
+    trail: int = 60  # effector positions kept in the trail (every sample)
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"kind: unknown video {self.kind!r}; choose one of {', '.join(KINDS)}")
+        for name in ("samples", "every", "targets", "grid_frames", "postures", "width", "height", "grid_samples"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, np.integer)) or v < 1:
+                raise ValueError(f"{name}: need an integer >= 1, got {v!r}")
+        for name in ("pretrain", "trail"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, np.integer)) or v < 0:
+                raise ValueError(f"{name}: need an integer >= 0, got {v!r}")
+        if self.max_targets is not None and (int(self.max_targets) != self.max_targets or not 1 <= self.max_targets <= 120):
+            raise ValueError(f"max_targets: need None or an integer in 1..120, got {self.max_targets!r}")
+        if not (np.isfinite(self.fps) and self.fps > 0):
+            raise ValueError(f"fps: need a finite value > 0, got {self.fps!r}")
+        if not (np.isfinite(self.settle_s) and self.settle_s > 0):
+            raise ValueError(f"settle_s: need a finite duration > 0 s, got {self.settle_s!r}")
+        if not self.cameras:
+            raise ValueError("cameras: need at least one camera name")
+        if self.learner is not None and not Path(self.learner).is_file():
+            raise ValueError(f"learner: no such learner file: {self.learner}")
+
+    @staticmethod
+    def quick(kind: str, **kw: Any) -> "RenderConfig":
+        """A few frames at small size (tests)."""
+        base = dict(kind=kind, samples=12, every=3, pretrain=300, grid_samples=20_000, targets=1, max_targets=3,
+                    grid_frames=1, postures=1, settle_s=2.0, width=160, height=120, trail=10)
+        base.update(kw)
+        return RenderConfig(**base)
+
+
+# ---- scene ---------------------------------------------------------------------------------------------
+class SceneView:
+    """The scene (models/scene.xml) mirroring a twin's posture, rendered from several cameras.
+
+    Args:
+        plant: a TwinPlant of the default model (its nq must equal the scene's).
+        width, height: size of each camera view [px].
+        cameras: camera names of scene.xml, drawn left to right.
+
+    Raises:
+        ValueError: the plant's model differs from the one scene.xml includes (another variant).
+    """
+
+    def __init__(self, plant: Any, width: int, height: int, cameras: Sequence[str] = ("side", "top")) -> None:
+        import mujoco
+        from importlib import resources
+
+        self._mj = mujoco
+        self.model = mujoco.MjModel.from_xml_path(str(resources.files("models").joinpath("scene.xml")))
+        pm = getattr(plant, "model", None)
+        if pm is None or pm.nq != self.model.nq:
+            raise ValueError(
+                f"plant: only the default twin model can be rendered (scene.xml has nq={self.model.nq}, the plant "
+                f"{'has no MuJoCo model' if pm is None else f'has nq={pm.nq}'}); render with TwinPlant()'s default ModelConfig"
+            )
+        self.plant = plant
+        self.data = mujoco.MjData(self.model)
+        self._target_geom = self.model.geom("target_marker").id
+        self._reached_geom = self.model.geom("reached_marker").id
+        self._target_body = self.model.body("target").mocapid[0]
+        self._reached_body = self.model.body("reached").mocapid[0]
+        self.model.geom_rgba[self._target_geom] = TARGET_RGBA
+        self.model.geom_rgba[self._reached_geom] = REACHED_RGBA
+        self.cameras = tuple(cameras)
+        # coarser spheres/cylinders: marker-heavy frames render ~2x faster, the look barely changes
+        self.model.vis.quality.numslices, self.model.vis.quality.numstacks = 12, 8
+        # frame the workspace (|x1|, |x2| <~ 0.5 m, x3 <~ 0.9 m) tighter than scene.xml's defaults
+        for name, fovy in (("side", 30.0), ("top", 26.0)):
+            self.model.cam_fovy[self.model.camera(name).id] = fovy
+        self.renderer = OffscreenRenderer(self.model, width, height)
+        flags = self.renderer._renderer.scene.flags
+        # shadows and reflections cost ~5x the render time on a software GL and add nothing here
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        self.frames = 0
+
+    def _marker(self, geom: int, body: int, pos: NDArray[np.float64] | None) -> None:
+        if pos is None:
+            self.model.geom_rgba[geom, 3] = 0.0
+        else:
+            self.model.geom_rgba[geom, 3] = 1.0
+            self.data.mocap_pos[body] = np.asarray(pos, dtype=np.float64)
+
+    def frame(
+        self,
+        target: NDArray[np.float64] | None = None,
+        reached: NDArray[np.float64] | None = None,
+        markers: Iterable[Marker] = (),
+        text: str = "",
+    ) -> NDArray[np.uint8]:
+        """(height, width * cameras, 3) uint8 image of the plant now, with the markers and a caption."""
+        mj = self._mj
+        self.data.qpos[:] = self.plant.data.qpos
+        self._marker(self._target_geom, self._target_body, target)
+        self._marker(self._reached_geom, self._reached_body, reached)
+        mj.mj_forward(self.model, self.data)
+        markers = list(markers)
+        img = np.concatenate([self.renderer.frame(self.data, c, markers=markers) for c in self.cameras], axis=1)
+        self.frames += 1
+        return _caption(img, text) if text else img
+
+    def close(self) -> None:
+        self.renderer.close()
+
+    def __enter__(self) -> "SceneView":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _caption(img: NDArray[np.uint8], text: str) -> NDArray[np.uint8]:
+    """Write ``text`` in the top-left corner (Pillow, which imageio depends on)."""
+    from PIL import Image, ImageDraw
+
+    im = Image.fromarray(img)
+    draw = ImageDraw.Draw(im)
+    draw.rectangle((0, 0, min(img.shape[1], 8 + 6 * len(text)), 14), fill=(0, 0, 0))
+    draw.text((4, 2), text, fill=(255, 255, 255))
+    return np.asarray(im)
+
+
+def _trail(points: Iterable[NDArray[np.float64]]) -> list[Marker]:
+    return [Marker(p, TRAIL_RGBA, 0.005) for p in points]
+
+
+class _RecordingPlant:
+    """Plant proxy that calls ``on_sample(obs)`` after every sample period (settle is split into samples).
+
+    Splitting a hold into sample periods runs the same physics (the same number of controller ticks),
+    only the sensor noise is drawn once per sample instead of once per hold.
+    """
+
+    def __init__(self, plant: Any, on_sample: Callable[[Any], None]) -> None:
+        self.plant = plant
+        self.on_sample = on_sample
+        self.sample_period = plant.sample_period
+        self.q_home = plant.q_home
+
+    def reset(self):  # noqa: ANN201 - learning.plant.Observation
+        obs = self.plant.reset()
+        self.on_sample(obs)
+        return obs
+
+    def step(self, q_star):  # noqa: ANN001, ANN201
+        obs = self.plant.step(q_star)
+        self.on_sample(obs)
+        return obs
+
+    def settle(self, q_star, seconds: float = 20.0):  # noqa: ANN001, ANN201
+        n = int(round(seconds / self.sample_period))
+        obs = None
+        for _ in range(n):
+            obs = self.step(q_star)
+        rest = seconds - n * self.sample_period
+        if obs is None or rest > 1e-9:
+            obs = self.plant.settle(q_star, max(rest, 0.0))
+        return obs
+
+
+# ---- helpers -------------------------------------------------------------------------------------------
+def _twin(seed: int):  # noqa: ANN202
+    from bha_twin.twin import TwinPlant
+
+    return TwinPlant(seed=seed)
+
+
+def _grid(config: RenderConfig):  # noqa: ANN202
+    """The target grid: stored with the learner if it has one, else derived as `bha babble` does."""
+    from learning.llm import LocalLinearMap
+    from learning.workspace import GridSpec
+
+    if config.learner is not None:
+        meta = LocalLinearMap.load_meta(config.learner)
+        if "grid_radii" in meta and "grid_polar" in meta:
+            return GridSpec(tuple(float(v) for v in meta["grid_radii"]), tuple(float(v) for v in meta["grid_polar"]))  # type: ignore[arg-type]
+    from experiments.babble import TrialConfig, default_grid, default_plant_factory
+
+    return default_grid(TrialConfig(plant="twin", seed=config.seed, grid_samples=config.grid_samples), default_plant_factory("twin"))
+
+
+def _learner(config: RenderConfig, plant: Any, targets: NDArray[np.float64]):  # noqa: ANN202
+    """The loaded learner, or one babbled for ``pretrain`` samples on ``plant`` (which is reset after)."""
+    from learning.goal_babbling import GoalBabbler
+    from learning.llm import LocalLinearMap
+    from learning.workspace import psi
+
+    if config.learner is not None:
+        return LocalLinearMap.load(config.learner)
+    babbler = GoalBabbler(plant, psi(targets), seed=config.seed)
+    for _ in range(config.pretrain):
+        babbler.step()
+    plant.reset()
+    return babbler.llm
+
+
+def _finish(frames: list[NDArray[np.uint8]], out: Path, name: str, fps: float, info: dict[str, Any]) -> dict[str, Any]:
+    path = write_video(out / f"{name}.mp4", frames, fps=fps)
+    info.update(video=str(path), frames=len(frames), frame_std=float(np.mean([f.std() for f in frames])))
+    return info
+
+
+# ---- the four videos -----------------------------------------------------------------------------------
+def render_babble(config: RenderConfig, out: Path, plant: Any | None = None) -> dict[str, Any]:
+    """Video of ``samples`` samples of goal babbling from scratch (or continuing ``--learner``)."""
+    from learning.goal_babbling import GoalBabbler
+    from learning.llm import LocalLinearMap
+    from learning.paths import GOAL
+    from learning.workspace import psi, psi_inverse, target_grid
+
+    t0 = time.perf_counter()
+    plant = plant or _twin(config.seed)
+    X = target_grid(_grid(config))
+    babbler = GoalBabbler(plant, psi(X), seed=config.seed)
+    if config.learner is not None:
+        babbler.llm = LocalLinearMap.load(config.learner)
+    trail: deque[NDArray[np.float64]] = deque(maxlen=max(1, config.trail))
+    frames = []
+    grid_markers = [Marker(x, (0.85, 0.1, 0.1, 0.35), 0.004) for x in X]
+    with SceneView(plant, config.width, config.height, config.cameras) as view:
+        for t in range(config.samples):
+            obs = babbler.step()
+            trail.append(np.asarray(obs.x, dtype=np.float64))
+            if t % config.every == 0 or t == config.samples - 1:
+                ex = babbler.exploration
+                target = psi_inverse(ex.psi_star) if ex.mode == GOAL and ex.psi_star is not None else None
+                text = f"goal babbling  t={babbler.t}  {plant.time:.1f} s  prototypes {babbler.llm.size}" + ("" if target is not None else "  (go home)")
+                frames.append(view.frame(target, obs.x, grid_markers + (_trail(trail) if config.trail else []), text))
+    return _finish(frames, out, "babble", config.fps, {"kind": "babble", "samples": config.samples, "prototypes": int(babbler.llm.size), "wall_s": time.perf_counter() - t0})
+
+
+def render_grid(config: RenderConfig, out: Path, plant: Any | None = None) -> dict[str, Any]:
+    """Video of the evaluation on the grid targets (held ``settle_s`` each) and a 3-D png (Fig. 7 right)."""
+    from learning.workspace import psi, target_grid
+
+    t0 = time.perf_counter()
+    plant = plant or _twin(config.seed)
+    X = target_grid(_grid(config))
+    learner = _learner(config, plant, X)
+    n = config.max_targets or len(X)
+    q_star = learner.predict(psi(X[:n]))
+    reached = np.zeros((n, 3))
+    frames = []
+    chunk = config.settle_s / config.grid_frames
+    with SceneView(plant, config.width, config.height, config.cameras) as view:
+        for k in range(n):
+            for j in range(config.grid_frames):
+                obs = plant.settle(q_star[k], chunk)
+                done = [Marker(x, TARGET_RGBA, 0.007) for x in X[:n]] + [Marker(x, REACHED_RGBA, 0.007) for x in reached[:k]]
+                e = float(np.linalg.norm(obs.x - X[k]))
+                frames.append(view.frame(X[k], obs.x, done, f"evaluation target {k + 1}/{n}  error {e * 100:.1f} cm"))
+            reached[k] = obs.x
+        frames += [view.frame(None, None, [Marker(x, TARGET_RGBA, 0.007) for x in X[:n]] + [Marker(x, REACHED_RGBA, 0.007) for x in reached], "targets red, reached blue")] * int(config.fps)
+    err = np.linalg.norm(reached - X[:n], axis=1)
+    png = plot_grid_3d(X[:n], reached, out / "grid.png", title=f"grid evaluation (mean {err.mean() * 100:.2f} cm)")
+    return _finish(frames, out, "grid", config.fps, {
+        "kind": "grid", "targets": n, "mean_m": float(err.mean()), "median_m": float(np.median(err)),
+        "png": str(png), "wall_s": time.perf_counter() - t0,
+    })
+
+
+def render_feedback(config: RenderConfig, out: Path, plant: Any | None = None) -> dict[str, Any]:
+    """Video of the Sec. IV-C protocol (learning.feedback.run_feedback) on ``targets`` grid targets."""
+    from learning.feedback import FeedbackConfig, run_feedback
+    from learning.workspace import target_grid
+
+    t0 = time.perf_counter()
+    plant = plant or _twin(config.seed)
+    X = target_grid(_grid(config))
+    learner = _learner(config, plant, X)
+    rng = np.random.default_rng(config.seed)
+    pick = rng.choice(len(X), size=min(config.targets, len(X)), replace=False)
+    fb = FeedbackConfig(feedforward_s=min(5.0, config.settle_s / 4), feedback_s=config.settle_s - min(5.0, config.settle_s / 4))
+    frames: list[NDArray[np.uint8]] = []
+    state: dict[str, Any] = {"k": 0, "i": 0, "target": None, "trail": deque(maxlen=max(1, config.trail))}
+    results = []
+    with SceneView(plant, config.width, config.height, config.cameras) as view:
+
+        def on_sample(obs) -> None:  # noqa: ANN001
+            state["trail"].append(np.asarray(obs.x, dtype=np.float64))
+            if state["i"] % config.every == 0:
+                e = float(np.linalg.norm(obs.x - state["target"]))
+                phase = "feedforward" if state["i"] * plant.sample_period < fb.feedforward_s else f"feedback alpha={fb.alpha:g}"
+                frames.append(view.frame(state["target"], obs.x, _trail(state["trail"]), f"target {state['k'] + 1}/{len(pick)}  {phase}  error {e * 100:.1f} cm"))
+            state["i"] += 1
+
+        rec = _RecordingPlant(plant, on_sample)
+        for k, idx in enumerate(pick):
+            state.update(k=k, i=0, target=X[idx])
+            state["trail"].clear()
+            r = run_feedback(learner, rec, X[idx : idx + 1], fb)
+            results.append({
+                "target": int(idx),
+                "feedforward_error_m": float(np.linalg.norm(r.feedforward.x[0] - X[idx])),
+                "feedback_error_m": float(np.linalg.norm(r.reached.x[0] - X[idx])),
+                "diverged": bool(r.diverged[0]),
+            })
+    return _finish(frames, out, "feedback", config.fps, {"kind": "feedback", "targets": results, "wall_s": time.perf_counter() - t0})
+
+
+def render_posture(config: RenderConfig, out: Path, plant: Any | None = None) -> dict[str, Any]:
+    """Video of reachable random postures being settled; red = where the effector ends after ``settle_s``."""
+    from experiments.twin_validation import reachable_postures
+
+    t0 = time.perf_counter()
+    plant = plant or _twin(config.seed)
+    postures = reachable_postures(np.random.default_rng(config.seed), config.postures)
+    frames = []
+    n = int(round(config.settle_s / plant.sample_period))
+    finals = []
+    with SceneView(plant, config.width, config.height, config.cameras) as view:
+        for p, q in enumerate(postures):
+            ghost = plant.clone(seed=config.seed)
+            final = ghost.settle(q, config.settle_s).x  # where this hold will end
+            trail: deque[NDArray[np.float64]] = deque(maxlen=max(1, config.trail or n))
+            for i in range(n):
+                obs = plant.step(q)
+                trail.append(np.asarray(obs.x, dtype=np.float64))
+                if i % config.every == 0 or i == n - 1:
+                    d = float(np.linalg.norm(obs.x - final))
+                    frames.append(view.frame(final, obs.x, _trail(trail), f"posture {p + 1}/{len(postures)}  t={(i + 1) * plant.sample_period:.1f} s  {d * 1000:.0f} mm from rest"))
+            finals.append(np.asarray(obs.x).tolist())
+    return _finish(frames, out, "posture", config.fps, {"kind": "posture", "postures": len(postures), "final_x_m": finals, "wall_s": time.perf_counter() - t0})
+
+
+RENDERERS: dict[str, Callable[[RenderConfig, Path], dict[str, Any]]] = {
+    "babble": render_babble,
+    "grid": render_grid,
+    "feedback": render_feedback,
+    "posture": render_posture,
+}
+
+
+def render(config: RenderConfig, out: Path, plant: Any | None = None) -> dict[str, Any]:
+    """Render ``config.kind`` into ``out`` (the OpenGL backend must have been selected, see :func:`prepare_gl`)."""
+    return RENDERERS[config.kind](config, Path(out), plant)
+
+
+def prepare_gl() -> str:
+    """Choose the offscreen OpenGL backend; call before anything imports mujoco (RuntimeError if none)."""
+    from bha_twin.rendering import select_gl_backend
+
+    return select_gl_backend()
+
+
+# ---- plots ---------------------------------------------------------------------------------------------
+def _grid_lines(ax, X: NDArray[np.float64], color: str, label: str) -> None:  # noqa: ANN001
+    """Draw the 120-target grid (layer-major: (layer*4 + ring)*10 + azimuth) as rings and radial lines."""
+    n = len(X)
+    ax.scatter(X[:, 0] * 100, X[:, 1] * 100, X[:, 2] * 100, s=6, color=color, label=label)
+    if n != 120:
+        return
+    G = X.reshape(3, 4, 10, 3) * 100
+    for layer in range(3):
+        for ring in range(4):
+            ring_pts = np.concatenate([G[layer, ring], G[layer, ring, :1]])
+            ax.plot(ring_pts[:, 0], ring_pts[:, 1], ring_pts[:, 2], color=color, lw=0.5)
+        for az in range(10):
+            ax.plot(G[layer, :, az, 0], G[layer, :, az, 1], G[layer, :, az, 2], color=color, lw=0.5)
+
+
+def plot_grid_3d(targets: NDArray[np.float64], reached: NDArray[np.float64], path: Path, title: str = "", ax=None) -> Path:  # noqa: ANN001
+    """Fig. 7 (right) style: the target grid (red) and the reached points (blue) in 3-D [cm]."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    own = ax is None
+    if own:
+        fig = plt.figure(figsize=(5.5, 5))
+        ax = fig.add_subplot(projection="3d")
+    _grid_lines(ax, np.asarray(targets), "tab:red", "targets x*")
+    _grid_lines(ax, np.asarray(reached), "tab:blue", "reached x")
+    ax.set_xlabel("x1 [cm]")
+    ax.set_ylabel("x2 [cm]")
+    ax.set_zlabel("x3 [cm]")
+    ax.set_title(title, fontsize=9)
+    ax.view_init(elev=25, azim=-60)
+    ax.legend(fontsize=7)
+    path = Path(path)
+    if own:
+        _save_fig(fig, path)
+    return path
+
+
+def _save_fig(fig, path: Path) -> None:  # noqa: ANN001
+    """Save a matplotlib figure atomically (temporary name, then rename)."""
+    import os
+
+    import matplotlib.pyplot as plt
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    fig.tight_layout()
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+# ---- CLI -----------------------------------------------------------------------------------------------
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("kind", choices=KINDS, help="babble: goal babbling; grid: evaluation on the 120 targets; "
+                        "feedback: Cartesian feedback on a few targets; posture: a posture being settled")
+    parser.add_argument("--learner", type=Path, default=None, help="learner npz from `bha babble` (grid, feedback; babble continues it)")
+    parser.add_argument("--samples", type=int, default=None, help="babble: samples rendered (default 1500); grid/feedback: pretraining samples without --learner (default 3000)")
+    parser.add_argument("--every", type=int, default=None, help="a frame every n-th sample (0.2 s each; default 2)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--targets", type=int, default=None, help="feedback: number of targets (default 4)")
+    parser.add_argument("--out", type=Path, default=Path("results/render"), help="folder for the mp4 (and png)")
+    parser.add_argument("--quick", action="store_true", help="a few small frames (tests)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def config_from_args(args: argparse.Namespace) -> RenderConfig:
+    c = RenderConfig.quick(args.kind) if args.quick else RenderConfig(kind=args.kind)
+    if args.learner is not None:
+        c = replace(c, learner=args.learner)
+    if args.samples is not None:
+        c = replace(c, **({"samples": args.samples} if args.kind == "babble" else {"pretrain": args.samples}))
+    if args.every is not None:
+        c = replace(c, every=args.every)
+    if args.targets is not None:
+        c = replace(c, targets=args.targets)
+    return replace(c, seed=args.seed)
+
+
+def run(args: argparse.Namespace) -> int:
+    config = config_from_args(args)  # validate arguments before the (slow) GL probe
+    backend = prepare_gl()
+    info = render(config, args.out)
+    info["gl_backend"] = backend
+    if args.json:
+        print(json.dumps(info))
+    else:
+        print(f"{info['frames']} frames ({backend}) in {info['wall_s']:.1f} s -> {info['video']}" + (f", {info['png']}" if "png" in info else ""))
+    return 0
