@@ -11,28 +11,21 @@ applied open loop (the other segments at 0 bar) starting from the relaxed state 
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from bha_twin.geometry import BELLOWS_PER_SEGMENT, N_SEGMENTS, BHAGeometry
+from bha_twin.io import atomic_write_json
+from bha_twin.ranges import COMBINATIONS, TABLE1_BEFORE, ranges_path
 from bha_twin.twin import NoiseParams, TwinPlant, TwinState
 
-COMBOS = np.array([(0, 0, 0), (0, 0, 1), (0, 1, 0), (1, 0, 0), (0, 1, 1), (1, 0, 1), (1, 1, 0), (1, 1, 1)], dtype=float)
-RANGES_JSON = Path(__file__).resolve().parent.parent / "models" / "ranges.json"
 COMMAND = "python -m bha_twin.twin_ranges"
-
-# Table I "before" rows for segment 3 [paper] II-C, rows (000), (001), (010), (100), (111) [m].
-# Used only to *compare* with (and calibrate against) the twin's measurement, never replayed.
-PAPER_TABLE1_SEG3 = {
-    (0, 0, 0): (0.1825, 0.1873, 0.1834),
-    (0, 0, 1): (0.1727, 0.1782, 0.2513),
-    (0, 1, 0): (0.1748, 0.2681, 0.1749),
-    (1, 0, 0): (0.2545, 0.1757, 0.1760),
-    (1, 1, 1): (0.2476, 0.2647, 0.2338),
-}
+# The paper's Table I "before" rows of segment 3 are used only to *compare* with (and calibrate
+# against) the twin's measurement, never replayed.
+COMBOS = COMBINATIONS
+PAPER_TABLE1_SEG3 = TABLE1_BEFORE
 
 
 def relaxed_state(plant: TwinPlant, relax_s: float = 30.0) -> TwinState:
@@ -80,7 +73,7 @@ def measure_table1(plant: TwinPlant | None = None, hold_s: float = 20.0) -> dict
     return {"segments": segments}
 
 
-def write_ranges(path: Path = RANGES_JSON) -> dict:
+def write_ranges(path: Path | None = None) -> dict:
     """Measure Table I on the default twin and write the CC plant's range data file."""
     table = measure_table1()
     out = {
@@ -91,16 +84,16 @@ def write_ranges(path: Path = RANGES_JSON) -> dict:
         "combination_order": COMBOS.astype(int).tolist(),
         "segments": table["segments"],
     }
-    path.write_text(json.dumps(out, indent=2) + "\n")
+    atomic_write_json(ranges_path() if path is None else path, out)
     return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description="Regenerate models/ranges.json from the twin's Table I measurement.")
-    parser.add_argument("--out", type=Path, default=RANGES_JSON)
+    parser.add_argument("--out", type=Path, default=None, help="output path (default: the packaged models/ranges.json)")
     args = parser.parse_args()
     write_ranges(args.out)
-    print(f"wrote {args.out}")
+    print(f"wrote {args.out or ranges_path()}")
 
 
 if __name__ == "__main__":

@@ -5,11 +5,12 @@ from __future__ import annotations
 import argparse
 import importlib
 import inspect
-import json
 import time
 from typing import Any, Callable
 
 import numpy as np
+
+from experiments.output import print_result
 
 
 def _best_rate(fn: Callable[[], Any], items: int, repeats: int = 5) -> float:
@@ -67,9 +68,5 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"--samples: need >= 1, got {args.samples}")
         kwargs["samples"] = args.samples
     result = fn(**kwargs)
-    if args.json:
-        print(json.dumps(result))
-    else:
-        for key, value in result.items():
-            print(f"{key:>28}: {value}")
+    print_result(result, args.json)
     return 0

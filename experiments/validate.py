@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any, Callable
 
@@ -11,8 +10,9 @@ import numpy as np
 
 from bha_twin.calibration import Fig3Protocol, calibrate_effector_offset, fig3_postures
 from bha_twin.geometry import BHAGeometry
-from bha_twin.kinematics import forward
 from bha_twin.io import atomic_write_json
+from bha_twin.kinematics import forward
+from experiments.output import print_result
 
 
 def cc_fig3(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict[str, Any]:
@@ -82,9 +82,5 @@ def run(args: argparse.Namespace) -> int:
     result = table[args.name](quick=args.quick, seed=args.seed, out=args.out)
     if args.out is not None:
         atomic_write_json(args.out / f"{args.name}_{args.plant}.json", result)
-    if args.json:
-        print(json.dumps(result))
-    else:
-        for key, value in result.items():
-            print(f"{key:>28}: {value}")
+    print_result(result, args.json)
     return 0
