@@ -1,0 +1,121 @@
+"""Figs. 10a/10b/11 and the Table I drift as quick runs (issue #6): reports, learning off, CLI."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bha_twin.cc_plant import CCPlant
+from experiments.cli import main as cli_main
+from experiments.nonstationary import (
+    NonstationaryConfig,
+    Table1DriftConfig,
+    default_grid,
+    learning_off_branch,
+    quick_config,
+    run_experiment,
+    run_trial,
+    scaled_config,
+    table1_drift,
+)
+from learning.goal_babbling import GoalBabbler
+from learning.workspace import psi, target_grid
+
+
+@pytest.fixture(scope="module")
+def grid():
+    return default_grid(quick_config("fig10a"))
+
+
+@pytest.mark.parametrize("experiment", ["fig10a", "fig10b", "fig11"])
+def test_quick_cc_run_writes_the_report(experiment: str, grid, tmp_path: Path) -> None:
+    cfg = quick_config(experiment, "cc", workers=1)
+    trials, metrics = run_experiment(cfg, out=tmp_path, grid=grid)
+    for name in ("config.json", "grid.json", "curves.npz", "metrics.json", "report.md", f"{experiment}.png"):
+        assert (tmp_path / name).is_file(), name
+    curves = np.load(tmp_path / "curves.npz", allow_pickle=False)
+    assert curves["on_mean"].shape == (1, len(cfg.eval_points())) == curves["off_max"].shape
+    i_s = cfg.eval_points().index(cfg.onset)
+    # off is the same run as on up to T_s
+    np.testing.assert_array_equal(curves["on_mean"][:, : i_s + 1], curves["off_mean"][:, : i_s + 1])
+    report = (tmp_path / "report.md").read_text()
+    assert "learning on beats learning off at T in the mean error" in report and ("met" in report or "MISSED" in report)
+    assert {c["text"] for c in metrics["claims"]} >= {"learning on beats learning off at T in the max error"}
+    if experiment == "fig11":
+        np.testing.assert_allclose(curves["gamma"][[0, i_s, -1]], [0.5, 0.5, 1.0])
+
+
+def test_learning_off_really_freezes_g(grid) -> None:
+    plant = CCPlant(seed=1)
+    b = GoalBabbler(plant, psi(target_grid(grid)), seed=1)
+    for _ in range(300):
+        b.step()
+    off = learning_off_branch(b)
+    before = off.llm.state_dict()
+    for _ in range(500):
+        off.step()
+        b.step()
+    after = off.llm.state_dict()
+    assert after["size"] == before["size"]
+    np.testing.assert_array_equal(after["prototypes"], before["prototypes"])
+    np.testing.assert_array_equal(after["blocks"], before["blocks"])
+    assert not np.array_equal(b.llm.state_dict()["blocks"][: before["size"]], before["blocks"])  # on keeps learning
+    assert off.t == b.t  # and off keeps exploring
+
+
+def test_trials_are_seeded(grid) -> None:
+    cfg = quick_config("fig10b", "cc", samples=400, onset=200, eval_every=100)
+    a = run_trial(cfg, 0, 11, grid.to_dict())
+    b = run_trial(cfg, 0, 11, grid.to_dict())
+    assert a["on"]["mean"] == b["on"]["mean"] and a["off"]["max"] == b["off"]["max"]
+    assert a["drift"] == b["drift"]
+
+
+@pytest.mark.parametrize("experiment", ["fig10b", "fig11"])
+def test_quick_twin_trial(experiment: str, grid) -> None:
+    cfg = NonstationaryConfig(experiment=experiment, plant="twin", samples=200, onset=100, eval_every=50, trials=1, settle_s=1.0, growth_step=0.05)
+    r = run_trial(cfg, 0, 5, grid.to_dict())
+    assert len(r["on"]["mean"]) == len(r["off"]["mean"]) == 5
+    assert all(np.isfinite(r["on"]["max"])) and all(np.isfinite(r["off"]["max"]))
+
+
+def test_table1_drift_quick(tmp_path: Path) -> None:
+    res = table1_drift(Table1DriftConfig(samples=300, grid_samples=20_000), out=tmp_path)
+    assert (tmp_path / "report.md").is_file() and (tmp_path / "table1_drift.json").is_file()
+    d = np.array(res["delta_m"])
+    assert d.shape == (3, 8, 3)
+    assert np.abs(d).max() > 2.5e-3 and np.abs(d).max() < 0.012  # moved, by millimetres
+
+
+def test_config_validation() -> None:
+    with pytest.raises(ValueError, match="experiment"):
+        NonstationaryConfig(experiment="fig12")
+    with pytest.raises(ValueError, match="onset"):
+        NonstationaryConfig(samples=1000, onset=1000)
+    with pytest.raises(ValueError, match="eval_every"):
+        NonstationaryConfig(samples=1000, onset=500, eval_every=300)
+    with pytest.raises(ValueError, match="samples"):
+        scaled_config("fig10a", "cc", 1001)
+
+
+def test_cli_quick(tmp_path: Path, capsys) -> None:
+    assert cli_main(["nonstationary", "fig10a", "--quick", "--plant", "cc", "--samples", "400", "--out", str(tmp_path), "--json", "--workers", "1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert "cc" in out and out["cc"]["claims"]
+    assert (tmp_path / "report.md").is_file() and (tmp_path / "cc" / "curves.npz").is_file()
+
+
+def test_trials_recovered_from_the_progress_log(grid, tmp_path: Path, capsys) -> None:
+    from experiments.nonstationary import trials_from_log
+
+    cfg = quick_config("fig10a", "cc", samples=400, onset=200, eval_every=100)
+    r = run_trial(cfg, 0, 9, grid.to_dict(), progress=True)
+    log = tmp_path / "run.log"
+    log.write_text(capsys.readouterr().out)
+    (t,) = trials_from_log(log, cfg)
+    assert t["samples"] == r["samples"] and t["seed"] == 9
+    np.testing.assert_allclose(t["off"]["max"], r["off"]["max"], atol=6e-5)  # printed with 2 decimals in cm
+    np.testing.assert_allclose(t["on"]["median"], r["on"]["median"], atol=6e-5)
