@@ -584,14 +584,39 @@ def reproduce(config: ReproduceConfig, log: Callable[[str], None] = print) -> di
             "wall_s": metrics["wall_s"], "table": rows, "targets": metrics.get("targets")}
 
 
+# Sec. V (and the Table I drift) live in experiments.nonstationary; reproduce forwards to it.
+NONSTATIONARY = ("fig10a", "fig10b", "fig11", "table1-drift")
+
+
 def names_for(name: str) -> list[str]:
     if name == "all":
-        return ["sec2", "sec4"]
+        return ["sec2", "sec4", *NONSTATIONARY]
     return [name]
 
 
+def _run_nonstationary(name: str, args: argparse.Namespace) -> int:
+    """`bha reproduce fig10a|fig10b|fig11|table1-drift` = `bha nonstationary NAME` with the same options."""
+    from experiments import nonstationary_cli
+
+    argv = [name, "--seed", str(args.seed), "--out", str(args.out / "nonstationary" / name)]
+    if args.plants is not None:
+        plants = sorted({p.strip() for p in args.plants.split(",") if p.strip()})
+        argv += ["--plant", plants[0] if len(plants) == 1 else "both"]
+    for flag, value in (("--trials", args.trials), ("--samples", args.samples), ("--eval-every", args.eval_every)):
+        if value is not None:
+            argv += [flag, str(value)]
+    argv += ["--quick"] * bool(args.quick) + ["--json"] * bool(args.json)
+    parser = argparse.ArgumentParser(prog=f"bha reproduce {name}")
+    nonstationary_cli.add_arguments(parser)
+    return int(nonstationary_cli.run(parser.parse_args(argv)) or 0)
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("name", help="sec2 (aliases fig3, table1), sec4 (aliases fig5, fig6, fig7, table3, fig9), main, or all (sec2 + sec4)")
+    parser.add_argument(
+        "name",
+        help="sec2 (aliases fig3, table1), sec4 (aliases fig5, fig6, fig7, table3, fig9), main, "
+        "fig10a, fig10b, fig11, table1-drift (Sec. V, via `bha nonstationary`), or all",
+    )
     parser.add_argument("--quick", action="store_true", help="test sizes (1 trial, 600 samples, few frames); numbers not comparable")
     parser.add_argument("--plants", default=None, help="comma-separated plants, e.g. cc,twin (default: both; main: twin)")
     parser.add_argument("--trials", type=int, default=None, help="trials per plant (default 3; main 1)")
@@ -630,14 +655,18 @@ def _print_summary(s: dict[str, Any]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     names = names_for(args.name)
+    sec5 = [n for n in names if n in NONSTATIONARY]
+    names = [n for n in names if n not in NONSTATIONARY]
     configs = [config_from_args(args, n) for n in names]  # validate everything before running
     if any(c.videos and "twin" in c.plants for c in configs) and not os.environ.get("MUJOCO_GL"):
         gl_status()  # choose the GL backend before the twin imports mujoco (reason printed when rendering)
     log = (lambda s: None) if args.json else print
     summaries = [reproduce(c, log) for c in configs]
-    if args.json:
+    if args.json and summaries:
         print(json.dumps(to_jsonable(summaries if len(summaries) > 1 else summaries[0])))
     else:
         for s in summaries:
             _print_summary(s)
+    for name in sec5:
+        _run_nonstationary(name, args)
     return 0

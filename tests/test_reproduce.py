@@ -87,3 +87,10 @@ def test_videos_are_skipped_with_the_reason_when_no_gl_backend(tmp_path, monkeyp
 def test_bad_name_is_a_user_error(tmp_path, capsys):
     assert main(["reproduce", "fig42", "--out", str(tmp_path)]) == 2
     assert "name: unknown experiment 'fig42'" in capsys.readouterr().err
+
+
+def test_reproduce_forwards_sec5_names_to_nonstationary(tmp_path, capsys):
+    assert main(["reproduce", "fig10a", "--quick", "--plants", "cc", "--out", str(tmp_path), "--json"]) == 0
+    out = capsys.readouterr().out
+    assert json.loads(out.strip().splitlines()[-1])
+    assert (tmp_path / "nonstationary" / "fig10a" / "report.md").exists()
