@@ -25,7 +25,7 @@ from __future__ import annotations
 import os
 import time
 from contextlib import contextmanager
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 
 
@@ -146,21 +146,20 @@ def bench_trial(
 
     real_evaluate, real_feedback = babble.evaluate, babble.feedback_summary
 
-    def timed_evaluate(*a: Any, **k: Any) -> Any:
-        prev, timers.phase = timers.phase, "evaluation"
-        t0 = time.perf_counter()
-        out = real_evaluate(*a, **k)
-        timers.add("evaluation:total", time.perf_counter() - t0)
-        timers.phase = prev
-        return out
+    def in_phase(fn: Callable[..., Any], phase: str) -> Callable[..., Any]:
+        """``fn`` timed as ``phase:total``, with the plant's time inside it booked to ``phase``."""
 
-    def timed_feedback(*a: Any, **k: Any) -> Any:
-        prev, timers.phase = timers.phase, "feedback"
-        t0 = time.perf_counter()
-        out = real_feedback(*a, **k)
-        timers.add("feedback:total", time.perf_counter() - t0)
-        timers.phase = prev
-        return out
+        def timed(*a: Any, **k: Any) -> Any:
+            prev, timers.phase = timers.phase, phase
+            t0 = time.perf_counter()
+            out = fn(*a, **k)
+            timers.add(f"{phase}:total", time.perf_counter() - t0)
+            timers.phase = prev
+            return out
+
+        return timed
+
+    timed_evaluate, timed_feedback = in_phase(real_evaluate, "evaluation"), in_phase(real_feedback, "feedback")
 
     with _one_core() as core:
         t0 = time.perf_counter()
