@@ -28,6 +28,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 from mujoco import rollout  # noqa: E402
 
+from bha_twin.calibration import Fig3Protocol, fig3_postures  # noqa: E402
 from bha_twin.geometry import BHAGeometry  # noqa: E402
 from bha_twin.kinematics import forward  # noqa: E402
 from bha_twin.model_builder import BELLOW_NAMES  # noqa: E402
@@ -37,7 +38,7 @@ from bha_twin.twin_ranges import COMBOS, PAPER_TABLE1_SEG3, measure_table1, rela
 
 PAPER = {
     "D_m": 0.0047,  # [paper] II-B
-    "fig3_std_cm": [4.4, 4.4, 0.6],  # [paper] II-B, Fig. 3
+    "fig3_std_cm": [round(100 * s, 6) for s in Fig3Protocol().paper_std],  # [paper] II-B, Fig. 3
     "cc_vs_robot_m": 0.01,  # [paper] V-A
     "settle_max_s": 20.0,  # [paper] II-A
 }
@@ -230,7 +231,7 @@ def validate_fig3(quick: bool = False, seed: int = 0, out: Path | None = None) -
     n = 40 if quick else 200
     plant = TwinPlant(seed=seed)
     plant.reset()
-    q_cmd = rng.normal(0.225, 0.005, (n, 9))
+    q_cmd = fig3_postures(Fig3Protocol(n_postures=n), rng)  # the same protocol as the CC calibration
     xs, qs, sat = np.zeros((n, 3)), np.zeros((n, 9)), 0
     for k in range(n):
         obs = plant.settle(q_cmd[k], 20.0)

@@ -23,7 +23,7 @@ def cc_fig3(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict
     std = x.std(axis=0)
     result = {
         "std_cm": (100 * std).round(3).tolist(),
-        "paper_std_cm": [100 * s for s in protocol.paper_std],
+        "paper_std_cm": [round(100 * s, 6) for s in protocol.paper_std],
         "rel_error": ((std - np.array(protocol.paper_std)) / np.array(protocol.paper_std)).round(4).tolist(),
         "n_postures": protocol.n_postures,
         "seed": seed,
