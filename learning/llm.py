@@ -22,6 +22,7 @@ the same soft-max but never underflows to 0/0 far from all prototypes.
 from __future__ import annotations
 
 import math
+import zipfile
 from pathlib import Path
 from typing import BinaryIO
 
@@ -289,19 +290,17 @@ class LocalLinearMap:
 
     @classmethod
     def load(cls, path: str | Path) -> "LocalLinearMap":
-        """Read a map written by :meth:`save`."""
-        path = Path(path)
-        if not path.is_file():
-            raise ValueError(f"path: no such learner file: {path}")
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                if "format" not in data.files or str(data["format"]) != _FORMAT:
-                    raise ValueError(f"path: {path} is not a {_FORMAT} learner file")
-                P, W, O, d = data["prototypes"], data["weights"], data["offsets"], float(data["radius"])
-        except (OSError, EOFError) as exc:
-            raise ValueError(f"path: cannot read {path} as npz ({exc})") from None
+        """Read a map written by :meth:`save`; ValueError "path: not a learner file (...)" otherwise."""
+        data = _read_learner(Path(path))
+        P, W, O = (np.asarray(data[k]) for k in ("prototypes", "weights", "offsets"))
         if P.ndim != 2 or P.shape[0] < 1 or O.ndim != 2 or W.shape != (P.shape[0], O.shape[1], P.shape[1]) or O.shape[0] != P.shape[0]:
-            raise ValueError(f"path: {path} has inconsistent shapes {P.shape}, {W.shape}, {O.shape}")
+            raise ValueError(f"path: not a learner file ({path}: inconsistent shapes {P.shape}, {W.shape}, {O.shape})")
+        if not all(a.dtype.kind == "f" and np.all(np.isfinite(a)) for a in (P, W, O)):
+            raise ValueError(f"path: not a learner file ({path}: non-numeric or non-finite map arrays)")
+        try:
+            d = float(data["radius"])
+        except (TypeError, ValueError):
+            raise ValueError(f"path: not a learner file ({path}: radius is not a number)") from None
         m = cls(P[0], O[0], radius=d, capacity=max(256, P.shape[0]))
         k = P.shape[0]
         m._P[:k] = P
@@ -313,8 +312,30 @@ class LocalLinearMap:
     @staticmethod
     def load_meta(path: str | Path) -> dict[str, NDArray]:
         """The extra arrays stored with :meth:`save` (everything except the map itself)."""
-        with np.load(Path(path), allow_pickle=False) as data:
-            return {k: data[k] for k in data.files if k not in _RESERVED}
+        return {k: v for k, v in _read_learner(Path(path)).items() if k not in _RESERVED}
+
+
+def _read_learner(path: Path) -> dict[str, NDArray]:
+    """All arrays of a learner npz, after checking it is one: a zip archive with the format tag.
+
+    Never unpickles; anything else (garbage, text, a .npy, another npz) is "not a learner file".
+    """
+    if not path.is_file():
+        raise ValueError(f"path: no such learner file: {path}")
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"path: not a learner file ({path} is not an npz archive)")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+    except (OSError, EOFError, ValueError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"path: not a learner file ({path}: {exc})") from None
+    tag = arrays.get("format")
+    if tag is None or tag.dtype.kind != "U" or str(tag) != _FORMAT:
+        raise ValueError(f"path: not a learner file ({path} has no {_FORMAT} format tag)")
+    missing = [k for k in _RESERVED if k not in arrays]
+    if missing:
+        raise ValueError(f"path: not a learner file ({path} lacks {', '.join(missing)})")
+    return arrays
 
 
 _RESERVED = ("format", "prototypes", "weights", "offsets", "radius")
