@@ -174,9 +174,12 @@ class ActuationRanges:
             lengths = [s["length_m"] for s in segs]
         except FileNotFoundError:
             raise ValueError(f"range data file not found: {path}") from None
-        except (json.JSONDecodeError, KeyError, TypeError) as exc:
+        except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError) as exc:
             raise ValueError(f"range data file {path} is malformed: {exc!r}") from None
-        return cls(np.array(pressures, dtype=float), np.array(lengths, dtype=float), data.get("source", ""))
+        try:
+            return cls(np.array(pressures, dtype=float), np.array(lengths, dtype=float), str(data.get("source", "")))
+        except (TypeError, ValueError) as exc:  # the values themselves: strings, NaN, wrong shapes, a flat hull
+            raise ValueError(f"range data file {path} has bad values: {exc}") from None
 
     def to_json(self, command: str) -> str:
         """Serialise in the range data file format; ``command`` records how it was produced."""
