@@ -672,32 +672,49 @@ def run_experiment(
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from experiments import cli_checks as c
+
     parser.add_argument("--plant", default="cc", choices=("cc", "twin"), help="plant to babble on")
-    parser.add_argument("--samples", type=int, default=None, help="samples per trial (default 90000, quick 3000)")
-    parser.add_argument("--trials", type=int, default=None, help="independent trials (default 3, quick 1)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the first trial (trial i uses seed + i)")
-    parser.add_argument("--out", type=Path, default=Path("results/babble"), help="results folder")
+    parser.add_argument("--samples", type=c.positive_int, default=None, help="samples per trial (default 90000, quick 3000)")
+    parser.add_argument("--trials", type=c.positive_int, default=None, help="independent trials (default 3, quick 1)")
+    parser.add_argument("--seed", type=c.seed, default=0, help="seed of the first trial (trial i uses seed + i)")
+    parser.add_argument("--out", type=c.output_dir, default="results/babble", help="results folder")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
-    parser.add_argument("--eval-every", type=int, default=None, help="evaluation interval (default 9000, quick 1000)")
-    parser.add_argument("--rate-hz", type=float, default=TrialConfig().sample_rate_hz,
+    parser.add_argument("--eval-every", type=c.positive_int, default=None, help="evaluation interval (default 9000, quick 1000)")
+    parser.add_argument("--rate-hz", type=c.positive_float, default=TrialConfig().sample_rate_hz,
                         help="learner's sample rate [Hz] (default 5, Sec. IV-A); the plant's sample period is 1/HZ "
                         "(on the twin a multiple of its 20 ms controller period)")
-    parser.add_argument("--workers", type=int, default=None, help="parallel trial processes (default: number of cores)")
-    parser.add_argument("--resume", action="store_true",
-                        help="continue an interrupted run in --out (same options): finished trials are loaded, "
-                        "unfinished ones continue from their last checkpoint (written at every evaluation)")
+    parser.add_argument("--workers", type=c.positive_int, default=None, help="parallel trial processes (default: number of cores)")
+    c.add_run_folder_options(parser, resume="continue an interrupted run in --out (same options): finished trials are loaded, "
+                             "unfinished ones continue from their last checkpoint (written at every evaluation)")
     parser.add_argument("--feedback", action=argparse.BooleanOptionalAction, default=True, help="run the Sec. IV-C feedback protocol at the end")
     parser.add_argument(
-        "--alpha", type=float, nargs="+", default=[FeedbackConfig().alpha],
+        "--alpha", type=c.positive_float, nargs="+", default=[FeedbackConfig().alpha],
         help="feedback gain (paper 0.02); further values are measured side by side (feedback_by_alpha)",
     )
-    parser.add_argument("--heldout", type=int, default=None, help="held-out random targets (default 500, quick 100)")
-    parser.add_argument("--grid", type=Path, default=None, help="grid.json to use instead of deriving the grid from the plant")
-    parser.add_argument("--write-grid", type=Path, default=None, help="only derive the grid from the plant, write it to this file and exit")
-    parser.add_argument("--rate", type=float, default=BabblingConfig().rate, help="learning rate eta (Table II 0.05)")
-    parser.add_argument("--max-weight", type=float, default=None, help="option beyond the paper: clip w_t (default off)")
-    parser.add_argument("--rate-half-life", type=float, default=None, help="option beyond the paper: halve eta every N samples (default off)")
+    parser.add_argument("--heldout", type=c.count, default=None, help="held-out random targets (default 500, quick 100)")
+    parser.add_argument("--grid", type=c.grid_file, default=None, help="grid.json to use instead of deriving the grid from the plant (default: derived)")
+    parser.add_argument("--write-grid", type=c.output_file, default=None, help="only derive the grid from the plant, write it to this file and exit (default: off)")
+    parser.add_argument("--rate", type=c.positive_float, default=BabblingConfig().rate, help="learning rate eta (Table II 0.05)")
+    parser.add_argument("--max-weight", type=c.positive_float, default=None, help="option beyond the paper: clip w_t (default off)")
+    parser.add_argument("--rate-half-life", type=c.positive_float, default=None, help="option beyond the paper: halve eta every N samples (default off)")
     parser.add_argument("--quick", action="store_true", help="short run for tests: 3000 samples, 1 trial, eval every 1000")
+
+
+def check(args: argparse.Namespace) -> None:
+    """Everything but the numbers (checked while parsing): the configuration, the ranges, the run folder."""
+    from experiments import cli_checks as c
+
+    config = config_from_args(args)
+    c.check_ranges()
+    try:
+        plant_factory_for(config)(config.seed)  # the plant's own checks, e.g. the twin's controller period
+    except ValueError as exc:
+        raise ValueError(f"--rate-hz: the {config.plant} plant cannot sample at {config.sample_rate_hz:g} Hz ({exc})") from None
+    if args.write_grid is None:
+        c.check_run_folder(args.out, "--out", args.resume, args.overwrite)
+        if args.resume and (args.out / "grid.json").is_file():
+            c.check_grid_file(args.out / "grid.json")  # config.json: read by check_run_folder, compared by run_experiment
 
 
 def config_from_args(args: argparse.Namespace) -> TrialConfig:
@@ -725,12 +742,11 @@ def run(args: argparse.Namespace) -> int:
         atomic_write_json(args.write_grid, spec.to_dict())
         print(json.dumps(spec.to_dict()) if args.json else f"grid written to {args.write_grid}: {spec}")
         return 0
-    grid = None
-    if args.grid is not None:
-        try:
-            grid = GridSpec.from_dict(json.loads(args.grid.read_text()))
-        except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
-            raise ValueError(f"--grid: cannot read a grid from {args.grid} ({exc})") from None
+    grid = None if args.grid is None else GridSpec.from_dict(json.loads(args.grid.read_text()))  # checked while parsing
+    if args.overwrite:
+        from experiments.cli_checks import clear_run_folder
+
+        clear_run_folder(args.out)
     results, _ = run_experiment(config, out=args.out, grid=grid, workers=args.workers, resume=bool(args.resume), bar=not args.json)
     if args.json:
         print(json.dumps({"trials": [r.to_json() for r in results], "summary": summarise(results)}))

@@ -51,8 +51,10 @@ BENCHES: dict[str, str] = {
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("name", choices=sorted(BENCHES), help="what to benchmark")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    from experiments.cli_checks import positive_int
+
     parser.add_argument(
-        "--samples", type=int, default=None,
+        "--samples", type=positive_int, default=None,
         help="sample count for benchmarks that take one (trial: babbling samples, default 90000; twin: timed steps)",
     )
 
@@ -64,8 +66,6 @@ def run(args: argparse.Namespace) -> int:
     if args.samples is not None:
         if "samples" not in inspect.signature(fn).parameters:
             raise ValueError(f"--samples: benchmark {args.name!r} takes no sample count")
-        if args.samples < 1:
-            raise ValueError(f"--samples: need >= 1, got {args.samples}")
         kwargs["samples"] = args.samples
     result = fn(**kwargs)
     print_result(result, args.json)

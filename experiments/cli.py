@@ -1,13 +1,20 @@
 """The ``bha`` command line. It only parses arguments and calls experiment functions.
 
-Each subcommand lives in its own module with ``add_arguments(parser)`` and ``run(args) -> int``.
+Each subcommand lives in its own module with ``add_arguments(parser)``, an optional ``check(args)``
+(checks that need several arguments; run before anything else) and ``run(args) -> int``.
+
+Exit codes: 0 done; 2 bad input (one line on stderr naming the argument or file, experiments.cli_checks);
+1 a failure while working (one line; the traceback with ``--debug`` or BHA_DEBUG=1); 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+
+from experiments.cli_checks import Parser
 
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -19,38 +26,70 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "nonstationary": ("experiments.nonstationary_cli", "Figs. 10a/10b/11 and Table I drift: nonstationary plants, learning on vs off (Sec. V-B, V-C, II-C)"),
     "render": ("experiments.render", "offscreen videos of the twin: babbling, evaluation grid, feedback, posture"),
     "reproduce": ("experiments.reproduce", "reproduce the paper's experiments (sec2, sec4, main, all) into a results folder with report.md"),
-    "main": ("experiments.main_job", "the main job: one 20 000-sample twin trial with evaluation, feedback, videos and a report (~6 min on 2 cores)"),
+    "main": ("experiments.main_job", "the main job: one 20 000-sample twin trial with evaluation, feedback, videos and a report (about 2-4 min on 2 cores)"),
 }
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The parser; only ``command``'s module is imported (a slow or broken one cannot hurt the rest)."""
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="bha",
         description="BHA digital twin: a MuJoCo model of the Festo Bionic Handling Assistant, the "
         "constant-curvature model, and the online goal-babbling learner of Rolf & Steil.",
         epilog="Run `bha COMMAND --help` for the options of a command.",
     )
+    parser.add_argument("--debug", action="store_true", help="show the Python traceback of a failure (also: BHA_DEBUG=1)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, (module, help_) in COMMANDS.items():
         p = sub.add_parser(name, help=help_, description=help_)
+        # SUPPRESS: `bha --debug CMD` is not reset by the subcommand's own default
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="show the Python traceback of a failure")
         if name == command:
             mod = importlib.import_module(module)
             mod.add_arguments(p)
-            p.set_defaults(_module=mod)
+            p.set_defaults(_module=mod, _parser=p)
     return parser
+
+
+def debug_wanted(args: argparse.Namespace | None = None) -> bool:
+    """``--debug`` or BHA_DEBUG set to anything but empty / 0."""
+    return bool(getattr(args, "debug", False)) or os.environ.get("BHA_DEBUG", "") not in ("", "0")
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     command = next((a for a in argv if not a.startswith("-")), None)
-    args = build_parser(command if command in COMMANDS else None).parse_args(argv)
     try:
+        args, unknown = build_parser(command if command in COMMANDS else None).parse_known_args(argv)
+        if unknown:  # reported by the subcommand's parser, so the message says which command
+            args._parser.error(f"unrecognized arguments: {' '.join(unknown)}")
+    except SystemExit as exc:  # --help (0) or a bad argument (2, one line already printed)
+        return exc.code if isinstance(exc.code, int) else 2
+    prog = f"bha {args.command}"
+    try:
+        check = getattr(args._module, "check", None)
+        if check is not None:
+            check(args)  # everything that needs several arguments, before any work
         return int(args._module.run(args) or 0)
-    except (ValueError, RuntimeError) as exc:
-        # Input and simulation errors carry a message meant for the user; no traceback.
-        print(f"bha {args.command}: error: {exc}", file=sys.stderr)
+    except ValueError as exc:
+        # Bad input: the message names the argument or file; a traceback would only hide it.
+        if debug_wanted(args):
+            raise
+        print(f"{prog}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a failure while working (simulation, rendering, disk): one line unless debugging
+        if debug_wanted(args):
+            raise
+        where = f" ({exc.filename})" if isinstance(exc, OSError) and exc.filename and str(exc.filename) not in str(exc) else ""
+        print(f"{prog}: failed: {type(exc).__name__}: {_one_line(exc)}{where} (run with --debug or BHA_DEBUG=1 for the traceback)", file=sys.stderr)
+        return 1
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 if __name__ == "__main__":

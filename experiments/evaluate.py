@@ -4,35 +4,30 @@ Evaluates a saved learner (written by `bha babble`) on any Cartesian targets (N 
 feedforward q* = g(psi(x*)) held 20 s (Sec. IV-A), or the Cartesian feedback protocol of
 Sec. IV-C with ``--feedback`` (5 s feedforward + 15 s feedback at the plant's rate, gain --alpha).
 Without ``--targets`` the learner's own grid (stored in the npz) is used.
+
+Targets farther from the base than the trunk's greatest reach (bha_twin.reach, 1.01 m) cannot be
+reached by any posture: they are evaluated like the others, counted as ``unreachable_targets`` in the
+result and announced by a warning on stderr. ``--out DIR`` also writes the result to DIR/evaluation.json.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from bha_twin.io import atomic_write_json
+from experiments import cli_checks as c
 from learning.evaluation import evaluate
 from learning.feedback import FeedbackConfig, run_feedback
 from learning.llm import LocalLinearMap
 from learning.metrics import failure_correlation
 from learning.workspace import GridSpec, target_grid
-
-
-def load_targets(path: Path) -> np.ndarray:
-    """(N, 3) Cartesian targets [m] from a .npy file (no pickle)."""
-    try:
-        x = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise ValueError(f"--targets: cannot read {path} as .npy ({exc})") from None
-    x = np.asarray(x, dtype=np.float64)
-    if x.ndim != 2 or x.shape[1] != 3 or x.shape[0] < 1 or not np.all(np.isfinite(x)):
-        raise ValueError(f"--targets: need a finite (N, 3) array in metres, got shape {x.shape}")
-    return x
 
 
 def evaluate_learner(
@@ -61,35 +56,57 @@ def evaluate_learner(
     else:
         r = evaluate(learner, plant, targets)
         extra = {}
+    from bha_twin.reach import beyond_reach, max_reach
+
     e = np.linalg.norm(r.x - r.x_star, axis=1)
     c = failure_correlation(r.x_star, r.x, r.q_star, r.q)
+    reach = max_reach()
     return {
         "mean_m": float(e.mean()),
         "median_m": float(np.median(e)),
         "max_m": float(e.max()),
         "failure_corr": None if not np.isfinite(c) else c,
         **extra,
+        "n": int(len(targets)),
+        "unreachable_targets": int(beyond_reach(targets, reach).sum()),
+        "max_reach_m": reach,
         "errors_m": [float(v) for v in e],
     }
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("learner", type=Path, help="learner npz written by `bha babble`")
+    parser.add_argument("learner", type=c.learner_file, metavar="LEARNER", help="learner npz written by `bha babble`")
     parser.add_argument("--plant", default="cc", choices=("cc", "twin"), help="plant to evaluate on")
-    parser.add_argument("--targets", type=Path, default=None, help=".npy file with (N, 3) targets [m] (default: the learner's grid)")
+    parser.add_argument("--targets", type=c.targets_file, default=None, metavar="FILE.npy",
+                        help=".npy file with (N, 3) targets [m] (default: the learner's grid)")
     parser.add_argument("--feedback", action="store_true", help="use the Sec. IV-C feedback protocol")
-    parser.add_argument("--alpha", type=float, default=FeedbackConfig().alpha, help="feedback gain (paper 0.02)")
-    parser.add_argument("--seed", type=int, default=0, help="plant seed (noise)")
+    parser.add_argument("--alpha", type=c.positive_float, default=FeedbackConfig().alpha, help="feedback gain (paper 0.02)")
+    parser.add_argument("--seed", type=c.seed, default=0, help="plant seed (noise)")
+    parser.add_argument("--out", type=c.output_dir, default=None, help="folder for evaluation.json (default: print only)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
+def check(args: argparse.Namespace) -> None:
+    c.check_ranges()  # the CC plant and the reach bound read them
+
+
 def run(args: argparse.Namespace) -> int:
-    targets = load_targets(args.targets) if args.targets is not None else None
+    from bha_twin.reach import beyond_reach, max_reach
+
+    targets = c.read_targets(args.targets) if args.targets is not None else None
+    if targets is not None:
+        reach = max_reach()
+        far = int(beyond_reach(targets, reach).sum())
+        if far:
+            print(f"bha evaluate: warning: --targets: {far} of {len(targets)} targets in {args.targets} are farther than "
+                  f"{reach:.2f} m from the base, the trunk's greatest reach; no posture reaches them", file=sys.stderr)
     res = evaluate_learner(args.learner, args.plant, targets, args.feedback, args.alpha, args.seed)
+    if args.out is not None:
+        atomic_write_json(args.out / "evaluation.json", res)
     if args.json:
         print(json.dumps(res))
     else:
-        for k in ("mean_m", "median_m", "max_m", "failure_corr", "diverged"):
+        for k in ("mean_m", "median_m", "max_m", "failure_corr", "diverged", "n", "unreachable_targets"):
             if k in res:
-                print(f"{k:>14}: {res[k]}")
+                print(f"{k:>19}: {res[k]}")
     return 0

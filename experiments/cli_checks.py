@@ -1,0 +1,297 @@
+"""Checks of the ``bha`` command line: every number, path and file, before any work starts.
+
+Two kinds, both ending in one line ``bha COMMAND: error: ARGUMENT: what is wrong`` and exit code 2:
+
+* argparse ``type=`` functions (:func:`positive_int`, :func:`seed`, :func:`output_dir`,
+  :func:`learner_file`, ...) run while the arguments are parsed; :class:`Parser` prints their
+  failures as that one line;
+* checks that need several arguments (run folders with ``--resume`` / ``--overwrite``, config files
+  to resume) live in a command's ``check(args)``, which experiments.cli runs before ``run(args)``;
+  they raise ValueError naming the argument or the file.
+
+Output folders are checked up front, so a run never fails at its end because it cannot write: the
+folder must not be an existing file, must not lie on a kernel file system (/proc, /sys, /dev except
+/dev/shm), and its nearest existing parent must accept a file (a probe file is created and removed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any, Callable, NoReturn
+
+import numpy as np
+
+SEED_MAX = 2**32 - 1  # numpy seeds are non-negative; 32 bits keep trial seeds (seed + i) in int64 arrays
+_KERNEL_FS = ("/proc", "/sys", "/dev")  # pseudo file systems: never a place for results
+_NPY_MAGIC = b"\x93NUMPY"
+
+
+# ---- the parser --------------------------------------------------------------------------------------
+class DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's help ends with its default, unless the help text states it (``default ...``)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        unset = action.default is None or action.default is False or action.default is argparse.SUPPRESS  # not ==: 0 == False
+        if unset or "default" in text.lower() or not action.option_strings:
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with every default in --help and one-line errors (no usage block): exit code 2."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", DefaultsFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str) -> NoReturn:
+        # argparse writes "argument --seed: ..."; the project's messages start with the argument itself
+        message = re.sub(r"^argument ([^:]+): ", r"\1: ", message)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+# ---- numbers ---------------------------------------------------------------------------------------------
+def _integer(text: str, lo: int, hi: int | None = None) -> int:
+    want = f"an integer >= {lo}" if hi is None else f"an integer in {lo}..{hi}"
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"need {want}, got {text!r}") from None
+    if value < lo or (hi is not None and value > hi):
+        raise argparse.ArgumentTypeError(f"need {want}, got {text!r}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (sample counts, trials, intervals, workers)."""
+    return _integer(text, 1)
+
+
+def count(text: str) -> int:
+    """An integer >= 0 (optional amounts such as held-out targets)."""
+    return _integer(text, 0)
+
+
+def seed(text: str) -> int:
+    """A seed: an integer in 0 .. 2^32 - 1."""
+    return _integer(text, 0, SEED_MAX)
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (rates, gains, durations)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"need a finite number > 0, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"need a finite number > 0, got {text!r}")
+    return value
+
+
+# ---- paths -----------------------------------------------------------------------------------------------
+def _kernel_fs(path: Path) -> str | None:
+    """The kernel file system ``path`` lies on (after resolving links), or None."""
+    real = os.path.realpath(path)
+    if real == "/dev/shm" or real.startswith("/dev/shm/"):
+        return None  # shared memory is an ordinary, writable tmpfs
+    return next((root for root in _KERNEL_FS if real == root or real.startswith(root + "/")), None)
+
+
+def _existing_parent(path: Path) -> Path:
+    """The nearest existing ancestor of ``path`` (``path`` itself if it exists)."""
+    p = Path(os.path.abspath(path))
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def _probe_writable(folder: Path) -> str | None:
+    """None if a file can be created in ``folder`` (it is removed at once), else the reason."""
+    try:
+        fd, name = tempfile.mkstemp(dir=folder, prefix=".bha-probe-")
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    os.close(fd)
+    os.unlink(name)
+    return None
+
+
+def check_output_dir(path: Path) -> Path:
+    """``path`` can be (created and) written as a results folder; ValueError with the reason otherwise."""
+    path = Path(path)
+    root = _kernel_fs(path)
+    if root is not None:
+        raise ValueError(f"{path} is under {root}, a kernel file system, not a folder for results")
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{path} is an existing file, not a folder")
+    parent = _existing_parent(path)
+    if not parent.is_dir():
+        raise ValueError(f"cannot create {path}: {parent} is a file")
+    reason = _probe_writable(parent)
+    if reason is not None:
+        raise ValueError(f"cannot write in {parent} ({reason})")
+    return path
+
+
+def check_output_file(path: Path) -> Path:
+    """``path`` can be written as a file: not a folder, not on a kernel file system, its folder writable."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{path} is a folder, need a file name")
+    check_output_dir(path.parent)
+    if _kernel_fs(path) is not None:
+        raise ValueError(f"{path} is under {_kernel_fs(path)}, a kernel file system, not a place for results")
+    return path
+
+
+def _as_type(check: Callable[[Path], Any]) -> Callable[[str], Path]:
+    """An argparse ``type=`` from a check that raises ValueError."""
+
+    def convert(text: str) -> Path:
+        try:
+            check(Path(text))
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+        return Path(text)
+
+    convert.__name__ = check.__name__
+    return convert
+
+
+output_dir = _as_type(check_output_dir)
+output_file = _as_type(check_output_file)
+
+
+def check_input_file(path: Path) -> Path:
+    """``path`` is an existing, readable regular file."""
+    path = Path(path)
+    if not path.exists():
+        raise ValueError(f"no such file: {path}")
+    if not path.is_file():
+        raise ValueError(f"{path} is not a regular file")
+    if not os.access(path, os.R_OK):
+        raise ValueError(f"{path} is not readable")
+    return path
+
+
+input_file = _as_type(check_input_file)
+
+
+def read_json_file(path: Path, what: str = "JSON") -> Any:
+    """The parsed JSON of ``path``; ValueError naming the file if it is missing or not valid JSON."""
+    check_input_file(path)
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path} is not a valid {what} file ({exc})") from None
+
+
+# ---- files with content ------------------------------------------------------------------------------
+def check_learner_file(path: Path) -> Path:
+    """A learner npz written by `bha babble` (format tag checked, no pickle)."""
+    from learning.llm import LocalLinearMap
+
+    check_input_file(path)
+    try:
+        LocalLinearMap.load(path)
+    except ValueError as exc:
+        raise ValueError(str(exc).removeprefix("path: ")) from None
+    return path
+
+
+def read_targets(path: Path) -> np.ndarray:
+    """(N, 3) finite Cartesian targets [m] from a .npy file (no pickle); ValueError naming the file."""
+    check_input_file(path)
+    with open(path, "rb") as fh:
+        if fh.read(len(_NPY_MAGIC)) != _NPY_MAGIC:
+            raise ValueError(f"{path} is not a .npy array file")
+    try:
+        x = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
+        raise ValueError(f"cannot read {path} as .npy ({exc})") from None
+    if x.dtype.kind not in "iuf":
+        raise ValueError(f"{path} holds {x.dtype} values, need numbers (targets in metres)")
+    if x.ndim != 2 or x.shape[1] != 3 or x.shape[0] < 1:
+        raise ValueError(f"{path} has shape {x.shape}, need (N, 3) targets in metres")
+    x = x.astype(np.float64)
+    bad = np.flatnonzero(~np.all(np.isfinite(x), axis=1))
+    if bad.size:
+        raise ValueError(f"{path} contains NaN or inf (row {int(bad[0])})")
+    return x
+
+
+def check_grid_file(path: Path) -> Path:
+    """A grid.json (learning.workspace.GridSpec) as `bha babble --write-grid` writes it."""
+    from learning.workspace import GridSpec
+
+    doc = read_json_file(path, "grid")
+    try:
+        GridSpec.from_dict(doc)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"{path} is not a grid file ({exc})") from None
+    return path
+
+
+learner_file = _as_type(check_learner_file)
+targets_file = _as_type(read_targets)
+grid_file = _as_type(check_grid_file)
+
+
+def check_ranges() -> None:
+    """The packaged actuation ranges (models/ranges.json) load; ValueError naming the file otherwise."""
+    from bha_twin.ranges import ActuationRanges
+
+    ActuationRanges.load()
+
+
+# ---- run folders ---------------------------------------------------------------------------------------
+def run_id(text: str) -> str:
+    """A run folder name: a plain name, no path separators, not '.' or '..'."""
+    if not text or text in (".", "..") or "/" in text or "\\" in text or "\0" in text:
+        raise argparse.ArgumentTypeError(f"need a plain folder name (no '/', not '.' or '..'), got {text!r}")
+    return text
+
+
+def _holds_run(folder: Path) -> bool:
+    """Whether ``folder`` looks like a bha run: a config.json in it or in one of its subfolders."""
+    return (folder / "config.json").is_file() or any(p.is_file() for p in folder.glob("*/config.json"))
+
+
+def check_run_folder(folder: Path, arg: str, resume: bool, overwrite: bool) -> None:
+    """The rule for run folders: a folder that holds anything is refused unless ``--resume`` (it must
+    hold a run, i.e. a config.json) or ``--overwrite`` (it must look like a run: bha deletes only its own).
+    """
+    folder = Path(folder)
+    if resume and overwrite:
+        raise ValueError("--resume, --overwrite: choose one (continue the run or replace it)")
+    used = folder.is_dir() and any(folder.iterdir())
+    if resume:
+        if not (folder / "config.json").is_file():
+            raise ValueError(f"--resume: nothing to resume in {folder} (no config.json of an earlier run)")
+        read_json_file(folder / "config.json", "run configuration")
+    elif overwrite:
+        if used and not _holds_run(folder):
+            raise ValueError(f"--overwrite: {folder} does not look like a bha run folder (no config.json); not deleting it")
+    elif used:
+        raise ValueError(f"{arg}: {folder} already holds files; pass --resume to continue that run, --overwrite to replace it, or choose another folder")
+
+
+def clear_run_folder(folder: Path) -> None:
+    """Delete a run folder checked by :func:`check_run_folder` with ``overwrite`` (for --overwrite)."""
+    if Path(folder).is_dir():
+        shutil.rmtree(folder)
+
+
+def add_run_folder_options(parser: argparse.ArgumentParser, resume: str | None) -> None:
+    """``--overwrite`` and, if ``resume`` (its help) is given, ``--resume``."""
+    if resume is not None:
+        parser.add_argument("--resume", action="store_true", help=resume)
+    parser.add_argument("--overwrite", action="store_true", help="delete an existing run folder first (only one that holds a bha run)")
