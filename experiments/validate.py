@@ -8,24 +8,37 @@ from typing import Any, Callable
 
 import numpy as np
 
-from bha_twin.calibration import Fig3Protocol, calibrate_effector_offset, fig3_postures
-from bha_twin.geometry import BHAGeometry
 from bha_twin.io import atomic_write_json
-from bha_twin.kinematics import forward
+from experiments import cli_checks
 from experiments.output import print_result
 
 
 def cc_fig3(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict[str, Any]:
-    """Fig. 3 on the CC model: effector spread for lengths ~ N(0.225 m, 5 mm)."""
+    """Fig. 3 on the CC model: effector spread for lengths ~ N(0.225 m, 5 mm).
+
+    The keys are the twin's (experiments.twin_validation.validate_fig3), so both plants' results
+    compare key by key; ``saturated_fraction`` here is the fraction of postures outside the actuation
+    ranges Q (which the CC plant would project; this validation uses the lengths as drawn, as Fig. 3).
+    """
+    from bha_twin.calibration import Fig3Protocol, calibrate_effector_offset, fig3_postures  # scipy: only when run
+    from bha_twin.geometry import BHAGeometry
+    from bha_twin.kinematics import forward
+    from bha_twin.ranges import ActuationRanges
+
     protocol = Fig3Protocol(n_postures=2_000 if quick else 20_000)
     geometry = BHAGeometry()
-    x = forward(fig3_postures(protocol, np.random.default_rng(seed)), geometry)
+    q = fig3_postures(protocol, np.random.default_rng(seed))
+    x = forward(q, geometry)
     std = x.std(axis=0)
+    rel = (std - np.array(protocol.paper_std)) / np.array(protocol.paper_std)
     result = {
         "std_cm": (100 * std).round(3).tolist(),
         "paper_std_cm": [round(100 * s, 6) for s in protocol.paper_std],
-        "rel_error": ((std - np.array(protocol.paper_std)) / np.array(protocol.paper_std)).round(4).tolist(),
-        "n_postures": protocol.n_postures,
+        "relative_error": rel.round(4).tolist(),
+        "within_20pct": bool(np.all(np.abs(rel) <= 0.2)),
+        "n": protocol.n_postures,
+        "saturated_fraction": int(np.count_nonzero(~ActuationRanges.load().contains(q))) / len(q),
+        "cc_std_cm": (100 * std).round(3).tolist(),  # the plant is the CC model itself
         "seed": seed,
         "effector_offset_m": geometry.effector_offset,
         "calibrated_effector_offset_m": round(calibrate_effector_offset(geometry, protocol, seed), 4),
@@ -68,18 +81,21 @@ def validations(plant: str) -> dict[str, Callable[..., dict[str, Any]]]:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("name", help="fig3 (cc, twin); table1, settling, repeatability, dyn-vs-kin (twin)")
-    parser.add_argument("--plant", choices=("cc", "twin"), default="twin")
+    parser.add_argument("--plant", choices=("cc", "twin"), default="twin", help="plant to validate (most validations exist on the twin only)")
     parser.add_argument("--quick", action="store_true", help="small, fast version (for tests)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=None, help="folder for the plot and result json")
+    parser.add_argument("--seed", type=cli_checks.seed, default=0, help="seed of the postures and of the plant's noise")
+    parser.add_argument("--out", type=cli_checks.output_dir, default=None, help="folder for the plot and NAME_PLANT.json (default: print only)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
-def run(args: argparse.Namespace) -> int:
+def check(args: argparse.Namespace) -> None:
     table = validations(args.plant)
     if args.name not in table:
-        raise ValueError(f"validation {args.name!r} does not exist for plant {args.plant!r}; choose one of {', '.join(table)}")
-    result = table[args.name](quick=args.quick, seed=args.seed, out=args.out)
+        raise ValueError(f"name: validation {args.name!r} does not exist for plant {args.plant!r}; choose one of {', '.join(table)}")
+
+
+def run(args: argparse.Namespace) -> int:
+    result = validations(args.plant)[args.name](quick=args.quick, seed=args.seed, out=args.out)
     if args.out is not None:
         atomic_write_json(args.out / f"{args.name}_{args.plant}.json", result)
     print_result(result, args.json)

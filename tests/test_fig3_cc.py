@@ -34,3 +34,20 @@ def test_cli_prints_fig3_json(capsys, tmp_path):
 def test_cli_unknown_validation_is_a_clear_error(capsys):
     assert main(["validate", "nosuch", "--plant", "cc"]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_fig3_json_has_one_schema_on_both_plants():
+    """`bha validate fig3` names the same quantities alike on the CC plant and on the twin."""
+    from experiments.twin_validation import validate_fig3
+    from experiments.validate import cc_fig3
+
+    cc, twin = cc_fig3(quick=True), validate_fig3(quick=True)
+    schema = {"std_cm", "paper_std_cm", "relative_error", "within_20pct", "n", "saturated_fraction", "cc_std_cm"}
+    shared = set(cc) & set(twin)
+    assert schema <= shared  # the twin may gain keys; these stay common
+    for key in shared:
+        assert type(cc[key]) is type(twin[key]), key
+        if isinstance(cc[key], list):
+            assert len(cc[key]) == len(twin[key]), key
+    assert set(cc) - shared <= {"seed", "effector_offset_m", "calibrated_effector_offset_m"}  # CC-only facts, no other names
+    assert cc["paper_std_cm"] == twin["paper_std_cm"]
