@@ -76,24 +76,49 @@ TRAIL_RGBA = (0.2, 0.7, 0.2, 0.6)
 
 
 class OffscreenRenderer:
-    """Renders RGB frames of a model's cameras, with extra marker spheres.
+    """Renders RGB frames of a model's cameras, with extra marker spheres; several cameras side by side.
 
     Args:
-        model: a compiled ``mujoco.MjModel`` (its offscreen buffer must be >= width x height).
-        width, height: image size [px].
+        model: a compiled ``mujoco.MjModel`` (its offscreen buffer must be >= views * width x height).
+        width, height: image size of one camera view [px].
+        views: the most cameras :meth:`views` draws side by side.
+
+    Several views share one scene: the geoms and markers are built once per frame, each camera only
+    moves the viewpoint, and all views are drawn into one buffer and read back at once.
     """
 
-    def __init__(self, model, width: int = 640, height: int = 480) -> None:
+    def __init__(self, model, width: int = 640, height: int = 480, views: int = 1) -> None:
         import mujoco
 
-        if width > model.vis.global_.offwidth or height > model.vis.global_.offheight:
+        if width * views > model.vis.global_.offwidth or height > model.vis.global_.offheight:
             raise ValueError(
-                f"width/height: {width}x{height} exceeds the model's offscreen buffer "
+                f"width/height: {views} x {width}x{height} exceeds the model's offscreen buffer "
                 f"{model.vis.global_.offwidth}x{model.vis.global_.offheight} (visual/global offwidth, offheight)"
             )
-        self._mujoco = mujoco
+        self._mj = mujoco
         self.model = model
-        self._renderer = mujoco.Renderer(model, height=height, width=width)
+        self.width, self.height, self.max_views = int(width), int(height), int(views)
+        self._gl = mujoco.GLContext(self.width * self.max_views, self.height)
+        self._gl.make_current()
+        self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
+        self.scene = mujoco.MjvScene(model, maxgeom=10_000)
+        self._perturb = mujoco.MjvPerturb()
+        self._cameras: dict[str | int, object] = {}
+
+    def _camera(self, camera: str | int):  # noqa: ANN202 - mujoco.MjvCamera
+        if camera not in self._cameras:
+            mj = self._mj
+            cam = mj.MjvCamera()
+            if camera == -1:
+                mj.mjv_defaultFreeCamera(self.model, cam)
+            else:
+                cid = mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_CAMERA, camera) if isinstance(camera, str) else int(camera)
+                if not 0 <= cid < self.model.ncam:
+                    raise ValueError(f"camera: the model has no camera named {camera!r}")
+                cam.type, cam.fixedcamid = mj.mjtCamera.mjCAMERA_FIXED, cid
+            self._cameras[camera] = cam
+        return self._cameras[camera]
 
     def frame(
         self, data, camera: str | int = -1, markers: Iterable[Marker] = (), hidden_groups: Sequence[int] = ()
@@ -102,14 +127,22 @@ class OffscreenRenderer:
 
         ``hidden_groups``: geom groups not to draw (e.g. to see what the trunk's geoms contribute).
         """
-        mj = self._mujoco
-        if isinstance(camera, str) and mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_CAMERA, camera) < 0:
-            raise ValueError(f"camera: the model has no camera named {camera!r}")
+        return self.views(data, (camera,), markers, hidden_groups)
+
+    def views(
+        self, data, cameras: Sequence[str | int], markers: Iterable[Marker] = (), hidden_groups: Sequence[int] = ()
+    ) -> NDArray[np.uint8]:
+        """(height, width * len(cameras), 3) uint8 image: the cameras side by side, left to right."""
+        mj = self._mj
+        if not 1 <= len(cameras) <= self.max_views:
+            raise ValueError(f"cameras: need 1..{self.max_views} cameras, got {len(cameras)}")
+        cams = [self._camera(c) for c in cameras]
         option = mj.MjvOption()
         for g in hidden_groups:
             option.geomgroup[g] = 0
-        self._renderer.update_scene(data, camera=camera, scene_option=option)
-        scene = self._renderer.scene
+        self._gl.make_current()
+        scene, w, h = self.scene, self.width, self.height
+        mj.mjv_updateScene(self.model, data, option, self._perturb, cams[0], mj.mjtCatBit.mjCAT_ALL, scene)
         for m in markers:
             if scene.ngeom >= scene.maxgeom:
                 break  # the scene buffer is full: draw what fits
@@ -122,10 +155,21 @@ class OffscreenRenderer:
                 np.asarray(m.rgba, dtype=np.float32),
             )
             scene.ngeom += 1
-        return self._renderer.render().copy()
+        for k, cam in enumerate(cams):
+            if k:  # same geoms, another viewpoint (the headlight follows the camera)
+                mj.mjv_updateCamera(self.model, data, cam, scene)
+                mj.mjv_makeLights(self.model, data, scene)
+            mj.mjr_render(mj.MjrRect(k * w, 0, w, h), scene, self._context)
+        rgb = np.empty((h, w * len(cams), 3), dtype=np.uint8)
+        mj.mjr_readPixels(rgb, None, mj.MjrRect(0, 0, w * len(cams), h), self._context)
+        return np.flipud(rgb).copy()
 
     def close(self) -> None:
-        self._renderer.close()
+        if self._gl is not None:
+            self._gl.make_current()
+            self._context.free()
+            self._gl.free()
+            self._gl = None
 
     def __enter__(self) -> "OffscreenRenderer":
         return self
