@@ -5,12 +5,13 @@ Four kinds, each a plain function with a :class:`RenderConfig`:
 - ``babble``   goal babbling (Sec. III) on the twin: the trunk, the current target psi*_t (red), the
                reached effector x_t (blue) and a trail of recent effector positions (green);
 - ``grid``     the evaluation on the K = 120 targets (Sec. IV-A): targets red, reached points blue,
-               as Fig. 7 (right); also a png with the 3-D grids;
+               as Fig. 7 (right), one frame per target at the end of its hold (:func:`film_evaluation`
+               films any evaluation as it runs); also a png with the 3-D grids;
 - ``feedback`` Cartesian feedback control (Sec. IV-C, 5 s feedforward + 15 s loop) on a few targets;
 - ``posture``  a posture command being settled by the length controller (up to 20 s, Sec. II-A).
 
-Frames show the ``side`` and ``top`` cameras of ``models/scene.xml`` side by side; a frame is taken
-every ``every``-th sample (0.2 s of simulated time each). The scene is a separate MjModel loaded from
+Frames show the ``side`` and ``top`` cameras of ``models/scene.xml`` side by side, drawn from one
+scene in one pass; a frame is taken every ``every``-th sample (0.2 s of simulated time each). The scene is a separate MjModel loaded from
 scene.xml; each frame copies the twin's joint positions into it (the default twin model only:
 another model variant has another nq and is refused). Without ``--learner`` the grid and feedback
 videos first babble ``pretrain`` samples (not rendered) to get an inverse estimate.
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from collections import deque
 from dataclasses import dataclass, replace
@@ -52,7 +54,7 @@ class RenderConfig:
     grid_samples: int = 100_000  # random commands used to derive the target grid (CC plant)
     targets: int = 4  # feedback: number of grid targets shown
     max_targets: int | None = None  # grid: only the first N of the 120 targets (None = all)
-    grid_frames: int = 2  # grid: frames per target (during its 20 s hold)
+    grid_fps: float = 12.5  # grid: targets per second of video (one frame each, at the end of its hold)
     postures: int = 2  # posture: number of postures settled one after the other
     settle_s: float = 20.0  # [s] hold per target / posture (Sec. II-B, IV-A)
     width: int = 400  # [px] per camera view
@@ -64,7 +66,7 @@ class RenderConfig:
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"kind: unknown video {self.kind!r}; choose one of {', '.join(KINDS)}")
-        for name in ("samples", "every", "targets", "grid_frames", "postures", "width", "height", "grid_samples"):
+        for name in ("samples", "every", "targets", "postures", "width", "height", "grid_samples"):
             v = getattr(self, name)
             if not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"{name}: need an integer >= 1, got {v!r}")
@@ -74,8 +76,9 @@ class RenderConfig:
                 raise ValueError(f"{name}: need an integer >= 0, got {v!r}")
         if self.max_targets is not None and (int(self.max_targets) != self.max_targets or not 1 <= self.max_targets <= 120):
             raise ValueError(f"max_targets: need None or an integer in 1..120, got {self.max_targets!r}")
-        if not (np.isfinite(self.fps) and self.fps > 0):
-            raise ValueError(f"fps: need a finite value > 0, got {self.fps!r}")
+        for name in ("fps", "grid_fps"):
+            if not (np.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                raise ValueError(f"{name}: need a finite value > 0, got {getattr(self, name)!r}")
         if not (np.isfinite(self.settle_s) and self.settle_s > 0):
             raise ValueError(f"settle_s: need a finite duration > 0 s, got {self.settle_s!r}")
         if not self.cameras:
@@ -87,7 +90,7 @@ class RenderConfig:
     def quick(kind: str, **kw: Any) -> "RenderConfig":
         """A few frames at small size (tests)."""
         base = dict(kind=kind, samples=12, every=3, pretrain=300, grid_samples=20_000, targets=1, max_targets=3,
-                    grid_frames=1, postures=1, settle_s=2.0, width=160, height=120, trail=10)
+                    postures=1, settle_s=2.0, width=160, height=120, trail=10)
         base.update(kw)
         return RenderConfig(**base)
 
@@ -105,7 +108,8 @@ class SceneView:
         ValueError: the plant's model differs from the one scene.xml includes (another variant).
     """
 
-    def __init__(self, plant: Any, width: int, height: int, cameras: Sequence[str] = ("side", "top")) -> None:
+    def __init__(self, plant: Any, width: int, height: int, cameras: Sequence[str] = ("side", "top"),
+                 on_frame: Callable[[], None] | None = None) -> None:
         import mujoco
         from importlib import resources
 
@@ -118,6 +122,7 @@ class SceneView:
                 f"{'has no MuJoCo model' if pm is None else f'has nq={pm.nq}'}); render with TwinPlant()'s default ModelConfig"
             )
         self.plant = plant
+        self.on_frame = on_frame  # called after every frame (progress)
         self.data = mujoco.MjData(self.model)
         self._target_geom = self.model.geom("target_marker").id
         self._reached_geom = self.model.geom("reached_marker").id
@@ -131,8 +136,9 @@ class SceneView:
         # frame the workspace (|x1|, |x2| <~ 0.5 m, x3 <~ 0.9 m) tighter than scene.xml's defaults
         for name, fovy in (("side", 30.0), ("top", 26.0)):
             self.model.cam_fovy[self.model.camera(name).id] = fovy
-        self.renderer = OffscreenRenderer(self.model, width, height)
-        flags = self.renderer._renderer.scene.flags
+        self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, width * len(self.cameras))
+        self.renderer = OffscreenRenderer(self.model, width, height, views=len(self.cameras))
+        flags = self.renderer.scene.flags
         # shadows and reflections cost ~5x the render time on a software GL and add nothing here
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
         flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
@@ -158,9 +164,10 @@ class SceneView:
         self._marker(self._target_geom, self._target_body, target)
         self._marker(self._reached_geom, self._reached_body, reached)
         mj.mj_forward(self.model, self.data)
-        markers = list(markers)
-        img = np.concatenate([self.renderer.frame(self.data, c, markers=markers) for c in self.cameras], axis=1)
+        img = self.renderer.views(self.data, self.cameras, markers=markers)  # one scene, all cameras, one read-back
         self.frames += 1
+        if self.on_frame is not None:
+            self.on_frame()
         return _caption(img, text) if text else img
 
     def close(self) -> None:
@@ -265,7 +272,7 @@ def _finish(frames: list[NDArray[np.uint8]], out: Path, name: str, fps: float, i
 
 
 # ---- the four videos -----------------------------------------------------------------------------------
-def render_babble(config: RenderConfig, out: Path, plant: Any | None = None) -> dict[str, Any]:
+def render_babble(config: RenderConfig, out: Path, plant: Any | None = None, on_frame: Callable[[], None] | None = None) -> dict[str, Any]:
     """Video of ``samples`` samples of goal babbling from scratch (or continuing ``--learner``)."""
     from learning.goal_babbling import GoalBabbler
     from learning.llm import LocalLinearMap
@@ -281,7 +288,7 @@ def render_babble(config: RenderConfig, out: Path, plant: Any | None = None) -> 
     trail: deque[NDArray[np.float64]] = deque(maxlen=max(1, config.trail))
     frames = []
     grid_markers = [Marker(x, (0.85, 0.1, 0.1, 0.35), 0.004) for x in X]
-    with SceneView(plant, config.width, config.height, config.cameras) as view:
+    with SceneView(plant, config.width, config.height, config.cameras, on_frame) as view:
         for t in range(config.samples):
             obs = babbler.step()
             trail.append(np.asarray(obs.x, dtype=np.float64))
@@ -293,37 +300,68 @@ def render_babble(config: RenderConfig, out: Path, plant: Any | None = None) -> 
     return _finish(frames, out, "babble", config.fps, {"kind": "babble", "samples": config.samples, "prototypes": int(babbler.llm.size), "wall_s": time.perf_counter() - t0})
 
 
-def render_grid(config: RenderConfig, out: Path, plant: Any | None = None) -> dict[str, Any]:
+def render_grid(config: RenderConfig, out: Path, plant: Any | None = None, on_frame: Callable[[], None] | None = None) -> dict[str, Any]:
     """Video of the evaluation on the grid targets (held ``settle_s`` each) and a 3-D png (Fig. 7 right)."""
-    from learning.workspace import psi, target_grid
+    from learning.workspace import target_grid
 
     t0 = time.perf_counter()
     plant = plant or _twin(config.seed)
     X = target_grid(_grid(config))
     learner = _learner(config, plant, X)
-    n = config.max_targets or len(X)
-    q_star = learner.predict(psi(X[:n]))
-    reached = np.zeros((n, 3))
-    frames = []
-    chunk = config.settle_s / config.grid_frames
-    with SceneView(plant, config.width, config.height, config.cameras) as view:
-        for k in range(n):
-            for j in range(config.grid_frames):
-                obs = plant.settle(q_star[k], chunk)
-                done = [Marker(x, TARGET_RGBA, 0.007) for x in X[:n]] + [Marker(x, REACHED_RGBA, 0.007) for x in reached[:k]]
-                e = float(np.linalg.norm(obs.x - X[k]))
-                frames.append(view.frame(X[k], obs.x, done, f"evaluation target {k + 1}/{n}  error {e * 100:.1f} cm"))
-            reached[k] = obs.x
-        frames += [view.frame(None, None, [Marker(x, TARGET_RGBA, 0.007) for x in X[:n]] + [Marker(x, REACHED_RGBA, 0.007) for x in reached], "targets red, reached blue")] * int(config.fps)
-    err = np.linalg.norm(reached - X[:n], axis=1)
-    png = plot_grid_3d(X[:n], reached, out / "grid.png", title=f"grid evaluation (mean {err.mean() * 100:.2f} cm)")
-    return _finish(frames, out, "grid", config.fps, {
-        "kind": "grid", "targets": n, "mean_m": float(err.mean()), "median_m": float(np.median(err)),
-        "png": str(png), "wall_s": time.perf_counter() - t0,
+    _, info = film_evaluation(learner, plant, X[: config.max_targets or len(X)], config, out, on_frame)
+    info["wall_s"] = time.perf_counter() - t0
+    return info
+
+
+class _FilmedHolds:
+    """Plant proxy that renders a frame at the end of every hold (settle) of an evaluation.
+
+    The plant receives exactly the calls it would unfilmed, so the evaluation's numbers do not depend
+    on whether it is filmed.
+    """
+
+    def __init__(self, plant: Any, view: SceneView, X: NDArray[np.float64]) -> None:
+        self._plant, self._view, self._X = plant, view, X
+        self.frames: list[NDArray[np.uint8]] = []
+        self.reached: list[NDArray[np.float64]] = []
+
+    def settle(self, q_star, seconds: float = 20.0):  # noqa: ANN001, ANN201 - learning.plant.Observation
+        obs = self._plant.settle(q_star, seconds)
+        k, X = len(self.reached), self._X
+        done = [Marker(x, TARGET_RGBA, 0.007) for x in X] + [Marker(x, REACHED_RGBA, 0.007) for x in self.reached]
+        e = float(np.linalg.norm(obs.x - X[k]))
+        self.frames.append(self._view.frame(X[k], obs.x, done, f"evaluation target {k + 1}/{len(X)}  error {e * 100:.1f} cm"))
+        self.reached.append(np.asarray(obs.x, dtype=np.float64))
+        return obs
+
+    def __getattr__(self, name: str) -> Any:
+        if name == "settle_many":  # one target after the other, or there is nothing to film
+            raise AttributeError(name)
+        return getattr(self._plant, name)
+
+
+def film_evaluation(learner: Any, plant: Any, X: NDArray[np.float64], config: RenderConfig, out: Path,
+                    on_frame: Callable[[], None] | None = None):  # noqa: ANN201 - (Reached, info)
+    """``learning.evaluation.evaluate(learner, plant, X)`` filmed as it runs: grid.mp4 (a frame per target at
+    the end of its hold, then the whole grid for a second) and grid.png (3-D, Fig. 7 right).
+
+    Returns the evaluation's Reached and the video's info.
+    """
+    from learning.evaluation import evaluate
+
+    with SceneView(plant, config.width, config.height, config.cameras, on_frame) as view:
+        film = _FilmedHolds(plant, view, X)
+        r = evaluate(learner, film, X, seconds=config.settle_s)
+        done = [Marker(x, TARGET_RGBA, 0.007) for x in X] + [Marker(x, REACHED_RGBA, 0.007) for x in r.x]
+        frames = film.frames + [view.frame(None, None, done, "targets red, reached blue")] * max(1, int(config.grid_fps))
+    err = np.linalg.norm(r.x - X, axis=1)
+    png = plot_grid_3d(X, r.x, Path(out) / "grid.png", title=f"grid evaluation (mean {err.mean() * 100:.2f} cm)")
+    return r, _finish(frames, Path(out), "grid", config.grid_fps, {
+        "kind": "grid", "targets": len(X), "mean_m": float(err.mean()), "median_m": float(np.median(err)), "png": str(png),
     })
 
 
-def render_feedback(config: RenderConfig, out: Path, plant: Any | None = None) -> dict[str, Any]:
+def render_feedback(config: RenderConfig, out: Path, plant: Any | None = None, on_frame: Callable[[], None] | None = None) -> dict[str, Any]:
     """Video of the Sec. IV-C protocol (learning.feedback.run_feedback) on ``targets`` grid targets."""
     from learning.feedback import FeedbackConfig, run_feedback
     from learning.workspace import target_grid
@@ -338,7 +376,7 @@ def render_feedback(config: RenderConfig, out: Path, plant: Any | None = None) -
     frames: list[NDArray[np.uint8]] = []
     state: dict[str, Any] = {"k": 0, "i": 0, "target": None, "trail": deque(maxlen=max(1, config.trail))}
     results = []
-    with SceneView(plant, config.width, config.height, config.cameras) as view:
+    with SceneView(plant, config.width, config.height, config.cameras, on_frame) as view:
 
         def on_sample(obs) -> None:  # noqa: ANN001
             state["trail"].append(np.asarray(obs.x, dtype=np.float64))
@@ -362,7 +400,7 @@ def render_feedback(config: RenderConfig, out: Path, plant: Any | None = None) -
     return _finish(frames, out, "feedback", config.fps, {"kind": "feedback", "targets": results, "wall_s": time.perf_counter() - t0})
 
 
-def render_posture(config: RenderConfig, out: Path, plant: Any | None = None) -> dict[str, Any]:
+def render_posture(config: RenderConfig, out: Path, plant: Any | None = None, on_frame: Callable[[], None] | None = None) -> dict[str, Any]:
     """Video of reachable random postures being settled; red = where the effector ends after ``settle_s``."""
     from experiments.twin_validation import reachable_postures
 
@@ -372,7 +410,7 @@ def render_posture(config: RenderConfig, out: Path, plant: Any | None = None) ->
     frames = []
     n = int(round(config.settle_s / plant.sample_period))
     finals = []
-    with SceneView(plant, config.width, config.height, config.cameras) as view:
+    with SceneView(plant, config.width, config.height, config.cameras, on_frame) as view:
         for p, q in enumerate(postures):
             ghost = plant.clone(seed=config.seed)
             final = ghost.settle(q, config.settle_s).x  # where this hold will end
@@ -387,7 +425,7 @@ def render_posture(config: RenderConfig, out: Path, plant: Any | None = None) ->
     return _finish(frames, out, "posture", config.fps, {"kind": "posture", "postures": len(postures), "final_x_m": finals, "wall_s": time.perf_counter() - t0})
 
 
-RENDERERS: dict[str, Callable[[RenderConfig, Path], dict[str, Any]]] = {
+RENDERERS: dict[str, Callable[..., dict[str, Any]]] = {
     "babble": render_babble,
     "grid": render_grid,
     "feedback": render_feedback,
@@ -395,9 +433,24 @@ RENDERERS: dict[str, Callable[[RenderConfig, Path], dict[str, Any]]] = {
 }
 
 
-def render(config: RenderConfig, out: Path, plant: Any | None = None) -> dict[str, Any]:
-    """Render ``config.kind`` into ``out`` (the OpenGL backend must have been selected, see :func:`prepare_gl`)."""
-    return RENDERERS[config.kind](config, Path(out), plant)
+def expected_frames(config: RenderConfig, sample_period: float = 0.2) -> int:
+    """Frames :func:`render` will draw for ``config`` (progress estimates; the twin samples at 5 Hz)."""
+    from experiments.progress import frames
+
+    per_hold = int(round(config.settle_s / sample_period))
+    if config.kind == "babble":
+        return frames(config.samples, config.every)
+    if config.kind == "grid":
+        return (config.max_targets or 120) + 1  # one per target, then the whole grid (drawn once, shown a second)
+    if config.kind == "feedback":
+        return min(config.targets, 120) * math.ceil(per_hold / config.every)
+    return config.postures * frames(per_hold, config.every)
+
+
+def render(config: RenderConfig, out: Path, plant: Any | None = None, on_frame: Callable[[], None] | None = None) -> dict[str, Any]:
+    """Render ``config.kind`` into ``out`` (the OpenGL backend must have been selected, see :func:`prepare_gl`);
+    ``on_frame`` is called after every frame."""
+    return RENDERERS[config.kind](config, Path(out), plant, on_frame)
 
 
 def prepare_gl() -> str:
@@ -463,17 +516,47 @@ def _save_fig(fig, path: Path) -> None:  # noqa: ANN001
 
 
 # ---- CLI -----------------------------------------------------------------------------------------------
+# the options each kind uses; any other given is refused rather than silently ignored
+OPTIONS: dict[str, tuple[str, ...]] = {
+    "babble": ("learner", "samples", "every"),
+    "grid": ("learner", "samples", "n_targets"),
+    "feedback": ("learner", "samples", "every", "n_targets"),
+    "posture": ("every",),
+}
+_FLAGS = {"learner": "--learner", "samples": "--samples", "every": "--every", "n_targets": "--n-targets"}
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from experiments import cli_checks as c
+
     parser.add_argument("kind", choices=KINDS, help="babble: goal babbling; grid: evaluation on the 120 targets; "
                         "feedback: Cartesian feedback on a few targets; posture: a posture being settled")
-    parser.add_argument("--learner", type=Path, default=None, help="learner npz from `bha babble` (grid, feedback; babble continues it)")
-    parser.add_argument("--samples", type=int, default=None, help="babble: samples rendered (default 1500); grid/feedback: pretraining samples without --learner (default 3000)")
-    parser.add_argument("--every", type=int, default=None, help="a frame every n-th sample (0.2 s each; default 2)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--targets", type=int, default=None, help="feedback: number of targets (default 4)")
-    parser.add_argument("--out", type=Path, default=Path("results/render"), help="folder for the mp4 (and png)")
+    parser.add_argument("--learner", type=c.learner_file, default=None,
+                        help="learner npz from `bha babble` (grid, feedback; babble continues it; default: none, grid/feedback pretrain)")
+    parser.add_argument("--samples", type=c.positive_int, default=None, help="babble: samples rendered (default 1500); grid/feedback: pretraining samples without --learner (default 3000)")
+    parser.add_argument("--every", type=c.positive_int, default=None, help="babble, feedback, posture: a frame every n-th sample (0.2 s each; default 2)")
+    parser.add_argument("--seed", type=c.seed, default=0, help="seed of the twin's noise, the babbler and the target choice")
+    parser.add_argument("--n-targets", type=c.positive_int, default=None,
+                        help="grid: the first N of the 120 targets (default all); feedback: N random grid targets (default 4)")
+    parser.add_argument("--out", type=c.output_dir, default="results/render", help="folder for the mp4 (and png)")
     parser.add_argument("--quick", action="store_true", help="a few small frames (tests)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+
+
+def check(args: argparse.Namespace) -> None:
+    from experiments import cli_checks as c
+
+    given = [name for name in _FLAGS if getattr(args, name) is not None]
+    unused = [_FLAGS[name] for name in given if name not in OPTIONS[args.kind]]
+    if unused:
+        raise ValueError(f"{', '.join(unused)}: not used by `render {args.kind}` (it uses {', '.join(_FLAGS[n] for n in OPTIONS[args.kind])})")
+    if args.kind in ("grid", "feedback") and args.learner is not None and args.samples is not None:
+        raise ValueError(f"--samples: `render {args.kind}` pretrains only without --learner")
+    if args.n_targets is not None and args.n_targets > 120:
+        raise ValueError(f"--n-targets: the grid has 120 targets, got {args.n_targets}")
+    if args.kind != "posture":
+        c.check_ranges()  # the target grid is derived on the CC plant
+    config_from_args(args)
 
 
 def config_from_args(args: argparse.Namespace) -> RenderConfig:
@@ -484,13 +567,13 @@ def config_from_args(args: argparse.Namespace) -> RenderConfig:
         c = replace(c, **({"samples": args.samples} if args.kind == "babble" else {"pretrain": args.samples}))
     if args.every is not None:
         c = replace(c, every=args.every)
-    if args.targets is not None:
-        c = replace(c, targets=args.targets)
+    if args.n_targets is not None:
+        c = replace(c, **({"max_targets": args.n_targets} if args.kind == "grid" else {"targets": args.n_targets}))
     return replace(c, seed=args.seed)
 
 
 def run(args: argparse.Namespace) -> int:
-    config = config_from_args(args)  # validate arguments before the (slow) GL probe
+    config = config_from_args(args)
     backend = prepare_gl()
     info = render(config, args.out)
     info["gl_backend"] = backend
