@@ -25,6 +25,7 @@ import json
 import re
 import time
 from dataclasses import asdict, dataclass, field, replace
+from functools import partial
 from pathlib import Path
 from typing import Any, Callable
 
@@ -153,8 +154,10 @@ def learning_off_branch(babbler: GoalBabbler) -> GoalBabbler:
     return off
 
 
-def run_trial(config: NonstationaryConfig, index: int, seed: int, grid: dict[str, Any], progress: bool = False) -> dict[str, Any]:
+def run_trial(config: NonstationaryConfig, index: int, seed: int, grid: dict[str, Any], progress: bool | Callable[[str], None] = False) -> dict[str, Any]:
     """One trial (module-level for experiments.parallel): curves of both branches, JSON-ready.
+
+    ``progress``: True prints a line per evaluation of each branch, a callable receives those lines.
 
     Returns a dict with ``samples`` (E,), ``gamma`` (E,), and per branch ``on``/``off``: ``mean``,
     ``median``, ``max`` (E,) [m, normalised by 1/gamma] and ``errors`` (E, K) (``off`` before T_s is
@@ -191,8 +194,9 @@ def run_trial(config: NonstationaryConfig, index: int, seed: int, grid: dict[str
         c["errors"].append(e)
         c["failure_corr"].append(float(pf.failure_corr) if np.isfinite(pf.failure_corr) else float("nan"))
         if progress:
-            print(f"{config.experiment} {config.plant} trial {index} seed {seed} {name} t={t}: mean {e.mean() * 100:.2f} cm, "
-                  f"median {np.median(e) * 100:.2f} cm, max {e.max() * 100:.2f} cm (gamma {g:.3f})", flush=True)
+            say = progress if callable(progress) else partial(print, flush=True)
+            say(f"{config.experiment} {config.plant} trial {index} seed {seed} {name} t={t}: mean {e.mean() * 100:.2f} cm, "
+                  f"median {np.median(e) * 100:.2f} cm, max {e.max() * 100:.2f} cm (gamma {g:.3f})")
 
     gamma_applied = gamma0
     for t in range(config.samples + 1):
@@ -377,7 +381,7 @@ def report_md(experiment: str, runs: dict[str, tuple[NonstationaryConfig, list[d
 
 
 def run_experiment(
-    config: NonstationaryConfig, out: Path | None = None, grid: GridSpec | None = None, progress: bool = False
+    config: NonstationaryConfig, out: Path | None = None, grid: GridSpec | None = None, progress: bool | Callable[[str], None] = False
 ) -> tuple[list[dict], dict[str, Any] | None]:
     """All trials of ``config`` in parallel (explicit per-trial seeds); writes ``out`` if given."""
     from experiments.parallel import run_parallel, trial_seeds
@@ -395,7 +399,7 @@ def run_experiment(
     return trials, metrics
 
 
-def _run_and_save(config: NonstationaryConfig, index: int, seed: int, grid: dict[str, Any], progress: bool, folder: str | None) -> dict[str, Any]:
+def _run_and_save(config: NonstationaryConfig, index: int, seed: int, grid: dict[str, Any], progress: bool | Callable[[str], None], folder: str | None) -> dict[str, Any]:
     """:func:`run_trial`, and the trial written to ``folder``/trial_<index>.json as soon as it ends."""
     res = run_trial(config, index, seed, grid, progress)
     if folder is not None:

@@ -39,19 +39,64 @@ NAMES = (*EXPERIMENTS, "table1-drift")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from experiments import cli_checks as c
+
     parser.add_argument("name", choices=NAMES, help="experiment")
     parser.add_argument("--plant", default="both", choices=("cc", "twin", "both"), help="plant(s) to run on (fig10a/10b/11)")
-    parser.add_argument("--trials", type=int, default=None, help="independent trials (default 3, quick 1)")
-    parser.add_argument("--samples", type=int, default=None, help="T (default 90000; the schedule is compressed: T_s = T/2, eval every T/10)")
-    parser.add_argument("--eval-every", type=int, default=None, help="evaluation interval (default 9000 / T/10 / quick 500); must divide T_s")
-    parser.add_argument("--seed", type=int, default=0, help="master seed (trial seeds: experiments.parallel.trial_seeds)")
-    parser.add_argument("--workers", type=int, default=None, help="parallel trial processes (default: all cores)")
+    parser.add_argument("--trials", type=c.positive_int, default=None, help="independent trials (default 3, quick 1)")
+    parser.add_argument("--samples", type=c.positive_int, default=None, help="T (default 90000; the schedule is compressed: T_s = T/2, eval every T/10)")
+    parser.add_argument("--eval-every", type=c.positive_int, default=None, help="evaluation interval (default 9000 / T/10 / quick 500); must divide T_s")
+    parser.add_argument("--seed", type=c.seed, default=0, help="master seed (trial seeds: experiments.parallel.trial_seeds)")
+    parser.add_argument("--workers", type=c.positive_int, default=None, help="parallel trial processes (default: all cores)")
     parser.add_argument("--quick", action="store_true", help="short run for tests")
-    parser.add_argument("--out", type=Path, default=None, help="results folder (default results/nonstationary/NAME)")
-    parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    parser.add_argument("--out", type=c.output_dir, default=None, help="results folder (default results/nonstationary/NAME)")
+    parser.add_argument("--json", action="store_true", help="print the metrics as JSON (and no progress)")
     parser.add_argument("--report-only", action="store_true", help="only rebuild DIR/report.md from DIR/cc and DIR/twin")
-    parser.add_argument("--from-log", type=Path, default=None, help="write DIR/<plant>/ from the progress log of a run stopped early (its complete trials; same options as the run)")
+    parser.add_argument("--from-log", type=c.input_file, default=None,
+                        help="write DIR/<plant>/ from the progress log of a run stopped early (its complete trials; same options as the run; default: off)")
     parser.add_argument("--finish", action="store_true", help="write DIR/<plant>/ results from its finished trials (interrupted run), then the report")
+    c.add_run_folder_options(parser, resume=None)
+
+
+def _out(args: argparse.Namespace) -> Path:
+    return args.out if args.out is not None else Path("results/nonstationary") / args.name
+
+
+def plants_of(args: argparse.Namespace) -> tuple[str, ...]:
+    """The plants a fresh run of ``args`` runs on (table1-drift: the twin)."""
+    if args.name == "table1-drift":
+        return ("twin",)
+    return ("cc", "twin") if args.plant == "both" else (args.plant,)
+
+
+def check(args: argparse.Namespace) -> None:
+    """Configurations, the ranges and the results folder, before anything runs."""
+    from experiments import cli_checks as c
+
+    out = c.check_output_dir(_out(args))
+    c.check_ranges()
+    if args.name == "table1-drift":
+        _table1_config(args)
+    else:
+        for plant in plants_of(args):
+            _config(args, plant)
+    modes = [flag for flag, on in (("--report-only", args.report_only), ("--finish", args.finish), ("--from-log", args.from_log)) if on]
+    if len(modes) > 1:
+        raise ValueError(f"{', '.join(modes)}: choose one")
+    if modes and args.name == "table1-drift":
+        raise ValueError(f"{modes[0]}: not for table1-drift (a single run without trials)")
+    if args.from_log is not None and args.plant == "both":
+        raise ValueError("--from-log: name the plant of the logged run (--plant cc or twin)")
+    if args.report_only or args.finish:
+        if not any((out / p).is_dir() for p in ("cc", "twin")):
+            raise ValueError(f"{modes[0]}: nothing to report in {out} (no cc/ or twin/ results of an earlier run)")
+    elif not modes:
+        c.check_run_folder(out, "--out", resume=False, overwrite=args.overwrite)
+
+
+def _table1_config(args: argparse.Namespace) -> Table1DriftConfig:
+    samples = args.samples if args.samples is not None else (1500 if args.quick else 90_000)
+    return Table1DriftConfig(samples=samples, seed=args.seed, grid_samples=20_000 if args.quick else 100_000)
 
 
 def _config(args: argparse.Namespace, plant: str):
@@ -71,22 +116,51 @@ def _config(args: argparse.Namespace, plant: str):
     return NonstationaryConfig(experiment=args.name, plant=plant, **extra)
 
 
-def run(args: argparse.Namespace) -> int:
-    out = args.out if args.out is not None else Path("results/nonstationary") / args.name
-    if args.trials is not None and args.trials < 1:
-        raise ValueError(f"--trials: need >= 1, got {args.trials}")
+def _log_lines(cfg) -> int:  # noqa: ANN001 - NonstationaryConfig
+    """Progress lines a run prints: one per evaluation of each branch (learning off: after T_s)."""
+    points = cfg.eval_points()
+    return cfg.trials * (len(points) + sum(1 for t in points if t > cfg.onset))
+
+
+def estimate_s(args: argparse.Namespace, plant: str) -> float:
+    """[s] estimated wall time of one plant's run (experiments.progress: a plant's work, learning on
+    and off after T_s, trials spread over the cores)."""
+    from experiments.parallel import default_workers
+    from experiments.progress import COSTS
+
+    cost = COSTS[plant]
     if args.name == "table1-drift":
-        samples = args.samples if args.samples is not None else (1500 if args.quick else 90_000)
-        cfg = Table1DriftConfig(samples=samples, seed=args.seed, grid_samples=20_000 if args.quick else 100_000)
-        res = table1_drift(cfg, out=out, progress=None if args.json else print)
+        cfg = _table1_config(args)
+        return cfg.samples * (cost.per_step + cost.per_sim_s * 0.2) + 2 * 24 * 20 * cost.per_sim_s  # two Table I measurements
+    cfg = _config(args, plant)
+    steps = cfg.samples + (cfg.samples - cfg.onset)
+    holds = _log_lines(cfg) / cfg.trials * 120 * cfg.settle_s
+    per_trial = steps * (cost.per_step + cost.per_sim_s * 0.2) + holds * (cost.per_sim_s + cost.per_posture / cfg.settle_s)
+    workers = cfg.workers or default_workers()
+    return per_trial * -(-cfg.trials // max(1, min(workers, cfg.trials)))
+
+
+def run(args: argparse.Namespace, progress=None) -> int:  # noqa: ANN001 - experiments.progress.RunProgress
+    """The run; ``progress`` is the caller's (`bha reproduce`), else this run gets its own."""
+    from experiments.cli_checks import clear_run_folder
+    from experiments.progress import RunProgress
+
+    out = _out(args)
+    if args.overwrite:
+        clear_run_folder(out)
+    if args.name == "table1-drift":
+        own = progress is None
+        progress = progress or RunProgress([(f"{args.name}: twin", estimate_s(args, "twin"))], enabled=not args.json)
+        with progress.stage(f"{args.name}: twin") as stage:
+            res = table1_drift(_table1_config(args), out=out, progress=stage.log if progress.enabled else None)
+        if own:
+            progress.close()
         if args.json:
             print(json.dumps(res))
         else:
             print((out / "report.md").read_text())
         return 0
     if args.from_log is not None:
-        if args.plant == "both":
-            raise ValueError("--from-log: name the plant of the logged run (--plant cc or twin)")
         cfg = _config(args, args.plant)
         trials = trials_from_log(args.from_log, cfg)
         write_results(replace(cfg, trials=len(trials)), trials, default_grid(cfg), out / args.plant)
@@ -99,15 +173,24 @@ def run(args: argparse.Namespace) -> int:
     if args.report_only or args.finish:
         print(combine_reports(out))
         return 0
-    plants = ("cc", "twin") if args.plant == "both" else (args.plant,)
+    plants = plants_of(args)
+    own = progress is None
+    progress = progress or RunProgress([(f"{args.name}: {p}", estimate_s(args, p)) for p in plants], enabled=not args.json)
     runs, metrics = {}, {}
     grid = None
     for plant in plants:
         cfg = _config(args, plant)
         grid = grid or default_grid(cfg)
-        trials, m = run_experiment(cfg, out=out / plant, grid=grid, progress=not args.json)
+        with progress.stage(f"{args.name}: {plant}") as stage:
+            if progress.enabled:  # trials in worker processes: their evaluation lines advance the bar
+                with stage.remote(per_line=stage.estimate / _log_lines(cfg)) as link:
+                    trials, m = run_experiment(cfg, out=out / plant, grid=grid, progress=link.log)
+            else:
+                trials, m = run_experiment(cfg, out=out / plant, grid=grid, progress=False)
         runs[plant] = (cfg, trials)
         metrics[plant] = {"summary": summary(cfg, trials), "claims": m["claims"] if m else None}
+    if own:
+        progress.close()
     atomic_write_text(out / "report.md", report_md(args.name, runs, nested=True))
     atomic_write_json(out / "metrics.json", metrics)
     if args.json:

@@ -1,4 +1,4 @@
-"""`bha reproduce NAME|all`: the paper's experiments of Sec. II-IV on the CC plant and on the twin.
+"""`bha reproduce NAME|all`: the paper's experiments of Sec. II-V on the CC plant and on the twin.
 
 Names:
 
@@ -8,19 +8,27 @@ Names:
   (3 trials x 90 000 samples, evaluation every 9 000, feedback at the end), then Fig. 5 a-c, Fig. 6,
   Fig. 7, Table III and Fig. 9;
 - ``main``: the README's main job, one twin trial of 20 000 samples, evaluation every 5 000, feedback,
-  a babbling video and a grid video (``bha main`` runs the same);
-- ``all``: sec2 and sec4.
+  a babbling, a grid and a feedback video (``bha main`` runs the same);
+- ``fig10a``, ``fig10b``, ``fig11``, ``table1-drift``: Sec. V and II-C through ``bha nonstationary``;
+- ``all``: sec2, sec4 and the Sec. V names.
 
-Each run writes ``<out>/<experiment>/<run-id>/``: config.json, arrays (.npz), metrics.json, plots (.png),
-videos (.mp4, twin only; skipped with a printed reason when no OpenGL backend works) and report.md with
-a table *paper vs CC plant vs twin* and the issue's targets on the twin marked met / missed.
-The per-plant ``run_experiment`` folders (learners, curves, babble's own plots) are kept in
-``<plant>/`` inside the run folder.
+Each run writes ``<out>/<name>/<run-id>/`` (``<run-id>``: ``--run-id``, default a time stamp): for sec2,
+sec4 and main config.json, arrays (.npz), metrics.json, plots (.png), videos (.mp4, twin only; skipped
+with the reason when no OpenGL backend works) and report.md (experiments.reproduce_report): the
+paper beside every plant that was run and the issue's targets marked met / missed, with whether they
+apply to the run's sample budget. The per-plant ``run_experiment`` folders (learners, curves,
+checkpoints, babble's own plots) are kept in ``<plant>/`` inside the run folder. An existing run
+folder is refused unless ``--overwrite`` (delete it first) or ``--resume`` (continue its trials from
+their checkpoints; the rest is redone) is given.
+
+The grid video is filmed during the re-evaluation of the final learner (the 3-D figures need that
+evaluation anyway, so the video costs only its frames), and both camera views come from one scene
+in one pass. Progress: one bar over the whole run (experiments.progress).
 
 Reproduce the full Sec. IV:   bha reproduce sec4 --plants cc,twin --trials 3 --samples 90000
 
 Measured on the 2-core development machine (shared with other jobs): sec2 3.6 min, sec4 17 min
-(trials in parallel; 20 min in one process, identical numbers), main 5.7 min, quick modes 5-20 s.
+(trials in parallel; 20 min in one process, identical numbers), quick modes 5-20 s; main: README.
 """
 
 from __future__ import annotations
@@ -28,44 +36,29 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import json
+import math
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from experiments.results import RunFolder, markdown_table, to_jsonable
-
-# ---- the paper's numbers -----------------------------------------------------------------------------
-PAPER_TABLE3 = {  # Table III, per trial
-    "ff_mean_m": (0.0186, 0.0184, 0.0209),
-    "ff_median_m": (0.0155, 0.0149, 0.0162),
-    "ff_failure_corr": (0.832, 0.728, 0.845),
-    "fb_mean_m": (0.0074, 0.0088, 0.0071),
-    "fb_median_m": (0.0067, 0.0080, 0.0064),
-    "fb_failure_corr": (-0.045, 0.101, 0.017),
-}
-PAPER_SEC2 = {
-    "D_m": 0.0047,  # Sec. II-B
-    "fig3_std_cm": (4.4, 4.4, 0.6),  # Sec. II-B, Fig. 3
-    "settle_max_s": 20.0,  # Sec. II-A
-}
-PAPER_SEC4 = {"initial_mean_m": 0.30, "angular_first_eval_m": 0.02, "angular_final_m": 0.013}  # Sec. IV-A text
-# Issue #5 targets on the twin: (metric key, comparison, threshold)
-TARGETS: tuple[tuple[str, str, str, float], ...] = (
-    ("final mean E^X", "ff_mean_m", "<=", 0.020),
-    ("final median E^X", "ff_median_m", "<=", 0.015),
-    ("feedback mean E^X", "fb_mean_m", "<=", 0.009),
-    ("failure corr. C, feedforward", "ff_failure_corr", ">=", 0.6),
-    ("failure corr. abs(C), feedback", "fb_failure_corr", "|<=|", 0.2),
-)
+from experiments import cli_checks
+from experiments.progress import COSTS, FRAME_S, MeteredFactory, MeteredPlant, RunProgress, Stage, scaled, trial_work, reevaluation_work
+from experiments.reproduce_report import print_summary, report_sec2, report_sec4, targets_table
+from experiments.results import RunFolder, to_jsonable
 
 EXPERIMENTS = ("sec2", "sec4", "main")
 ALIASES = {"fig3": "sec2", "table1": "sec2", "fig5": "sec4", "fig6": "sec4", "fig7": "sec4", "table3": "sec4", "fig9": "sec4"}
+NONSTATIONARY = ("fig10a", "fig10b", "fig11", "table1-drift")  # Sec. V and II-C: experiments.nonstationary
+NAMES = ("sec2", "fig3", "table1", "sec4", "fig5", "fig6", "fig7", "table3", "fig9", "main", *NONSTATIONARY, "all")
 PLANT_NAMES = ("cc", "twin")
+SEC2_VALIDATIONS = ("fig3", "repeatability", "table1", "settling")
+# [s] wall time of each Sec. II validation (quick, full) on the twin, measured with `bha reproduce sec2`
+SEC2_S = {"fig3": (1.0, 12.0), "repeatability": (2.0, 25.0), "table1": (8.0, 60.0), "settling": (3.0, 40.0)}
 
 
 @dataclass(frozen=True)
@@ -111,13 +104,15 @@ class ReproduceConfig:
             v = getattr(self, name)
             if not isinstance(v, (int, np.integer)) or v < 0:
                 raise ValueError(f"{name}: need an integer >= 0, got {v!r}")
+        if self.run_id is not None:
+            cli_checks.run_id(self.run_id)  # a plain name: the run folder stays under root/experiment
 
 
 def preset(name: str, quick: bool = False, **overrides: Any) -> ReproduceConfig:
     """The default configuration of experiment or alias ``name`` (``quick``: test sizes)."""
     exp = ALIASES.get(name, name)
     if exp not in EXPERIMENTS:
-        raise ValueError(f"name: unknown experiment {name!r}; choose one of {', '.join((*EXPERIMENTS, *ALIASES, 'all'))}")
+        raise ValueError(f"name: unknown experiment {name!r}; choose one of {', '.join(n for n in NAMES if n not in NONSTATIONARY)}")
     base: dict[str, Any] = dict(experiment=exp, requested=name, quick=quick)
     if exp == "main":
         base.update(plants=("twin",), trials=1, samples=20_000, eval_every=5_000, babble_video_samples=1000)
@@ -126,6 +121,58 @@ def preset(name: str, quick: bool = False, **overrides: Any) -> ReproduceConfig:
                     settle_s=2.0, feedforward_s=1.0, feedback_s=1.0)
     base.update({k: v for k, v in overrides.items() if v is not None})
     return ReproduceConfig(**base)
+
+
+def run_folder(config: ReproduceConfig) -> Path:
+    """``root/<experiment>/<run-id>`` (the run id must be set)."""
+    if config.run_id is None:
+        raise ValueError("run_id: not set (reproduce() stamps it)")
+    return Path(config.root) / config.experiment / config.run_id
+
+
+def stamp() -> str:
+    """The default run id: the local time to the second."""
+    return _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+
+
+# ---- the work plan (progress) ------------------------------------------------------------------------------
+def _parallel(trials: int) -> int:
+    from experiments.parallel import default_workers
+
+    return max(1, min(default_workers(), trials))
+
+
+def plan(config: ReproduceConfig) -> list[tuple[str, float]]:
+    """The stages of a run with their estimated wall time [s] (experiments.progress)."""
+    from experiments.render import expected_frames
+
+    stages: list[tuple[str, float]] = []
+    if config.experiment == "sec2":
+        for p in config.plants:
+            for name in SEC2_VALIDATIONS if p == "twin" else ("fig3",):
+                stages.append((f"{p} {name}", SEC2_S[name][0 if config.quick else 1] if p == "twin" else 1.0))
+        if "twin" in config.plants and config.videos:
+            stages.append(("video posture", FRAME_S * expected_frames(_render_config(config, "posture", **_posture_kw(config)))))
+        return stages
+    for p in config.plants:
+        tc = _trial_config(config, p)
+        rounds = math.ceil(tc.trials / _parallel(tc.trials))
+        stages.append((_trial_stage(tc), rounds * trial_work(tc, COSTS[p], batch=p == "cc")))
+        film = FRAME_S * 121 if p == "twin" and config.videos else 0.0
+        stages.append((_reevaluation_stage(p, config), reevaluation_work(tc, COSTS[p], batch=p == "cc") + film))
+    stages.append(("figures", 4.0))
+    if "twin" in config.plants and config.videos:
+        for kind, kw in _video_kinds(config).items():
+            stages.append((f"video {kind}", FRAME_S * expected_frames(_render_config(config, kind, **kw))))
+    return stages
+
+
+def _trial_stage(tc: Any) -> str:
+    return f"{tc.plant}: {tc.trials} trial(s) x {tc.samples} samples"
+
+
+def _reevaluation_stage(plant: str, config: ReproduceConfig) -> str:
+    return f"{plant}: re-evaluation" + (" + grid video" if plant == "twin" and config.videos else "")
 
 
 # ---- videos (twin only) --------------------------------------------------------------------------------
@@ -144,96 +191,64 @@ def gl_status() -> tuple[bool, str]:
     return _GL_STATUS[0]
 
 
-def _videos(config: ReproduceConfig, folder: Path, kinds: dict[str, dict[str, Any]], log: Callable[[str], None]) -> dict[str, Any]:
-    """Render the requested videos (kind -> RenderConfig overrides) into ``folder``; reasons if skipped."""
-    if not config.videos:
-        return {"skipped": "videos off (--no-video)"}
-    ok, how = gl_status()
-    if not ok:
-        log(f"videos skipped: {how}")
-        return {"skipped": how}
-    from experiments.render import RenderConfig, render
+def video_status(config: ReproduceConfig) -> tuple[bool, str]:
+    """(render videos?, the GL backend or why not)."""
+    return gl_status() if config.videos else (False, "videos off (--no-video)")
 
-    out: dict[str, Any] = {"gl_backend": how}
-    for kind, kw in kinds.items():
-        rc = RenderConfig.quick(kind, **kw) if config.quick else RenderConfig(kind=kind, **kw)
+
+def _render_config(config: ReproduceConfig, kind: str, **kw: Any):  # noqa: ANN202 - RenderConfig
+    from experiments.render import RenderConfig
+
+    return RenderConfig.quick(kind, **kw) if config.quick else RenderConfig(kind=kind, **kw)
+
+
+def _posture_kw(config: ReproduceConfig) -> dict[str, Any]:
+    return dict(seed=config.seed, every=1 if config.quick else 2)
+
+
+def _video_kinds(config: ReproduceConfig, learner: Path | None = None) -> dict[str, dict[str, Any]]:
+    """The sec4/main videos besides the grid (filmed in the re-evaluation): kind -> RenderConfig fields."""
+    return {
+        "babble": dict(seed=config.seed, samples=config.babble_video_samples or 1, every=config.video_every),
+        "feedback": dict(seed=config.seed, learner=learner, every=config.video_every),
+    }
+
+
+def _render(config: ReproduceConfig, folder: Path, kind: str, progress: RunProgress, **kw: Any) -> dict[str, Any]:
+    """Render one video in its own progress stage."""
+    from experiments.render import render
+
+    with progress.stage(f"video {kind}") as stage:
         t0 = time.perf_counter()
-        info = render(rc, folder)
+        info = render(_render_config(config, kind, **kw), folder, on_frame=lambda: stage.units(FRAME_S))
         info["wall_s"] = time.perf_counter() - t0
-        log(f"video {kind}: {info['frames']} frames in {info['wall_s']:.1f} s -> {info['video']}")
-        out[kind] = info
-    return out
+        stage.log(f"video {kind}: {info['frames']} frames in {info['wall_s']:.1f} s -> {info['video']}")
+    return info
 
 
 # ---- Sec. II -------------------------------------------------------------------------------------------
-def run_sec2(config: ReproduceConfig, run: RunFolder, log: Callable[[str], None]) -> dict[str, Any]:
+def run_sec2(config: ReproduceConfig, run: RunFolder, progress: RunProgress) -> dict[str, Any]:
     """Fig. 3, D, Table I (before) and settling via the plant validations that exist."""
     from experiments.validate import validations
 
-    wanted = ("fig3", "repeatability", "table1", "settling")
     metrics: dict[str, Any] = {}
     for plant in config.plants:
         table = validations(plant)
         metrics[plant] = {}
-        for name in wanted:
+        for name in SEC2_VALIDATIONS:
             if name not in table:
                 metrics[plant][name] = None
                 continue
-            t0 = time.perf_counter()
-            res = table[name](quick=config.quick, seed=config.seed, out=run.path / plant)
-            res["wall_s"] = time.perf_counter() - t0
-            metrics[plant][name] = res
-            log(f"{plant} {name}: {time.perf_counter() - t0:.1f} s")
+            with progress.stage(f"{plant} {name}") as stage:
+                t0 = time.perf_counter()
+                res = table[name](quick=config.quick, seed=config.seed, out=run.path / plant)
+                res["wall_s"] = time.perf_counter() - t0
+                metrics[plant][name] = res
+                stage.log(f"{plant} {name}: {res['wall_s']:.1f} s")
     if "twin" in config.plants:
-        q = config.quick
-        metrics["videos"] = _videos(config, run.path, {"posture": dict(seed=config.seed, every=1 if q else 2)}, log)
+        ok, how = video_status(config)
+        metrics["videos"] = {"gl_backend": how, "posture": _render(config, run.path, "posture", progress, **_posture_kw(config))} if ok else {"skipped": how}
     return metrics
-
-
-def _fmt(v: Any, scale: float = 1.0, digits: int = 2) -> str:
-    if v is None or (isinstance(v, float) and not np.isfinite(v)):
-        return "—"
-    if isinstance(v, (list, tuple)):
-        return " / ".join(_fmt(x, scale, digits) for x in v)
-    return f"{float(v) * scale:.{digits}f}"
-
-
-def report_sec2(config: ReproduceConfig, m: dict[str, Any], run: RunFolder) -> tuple[str, list[list[str]]]:
-    def get(plant: str, name: str, key: str) -> Any:
-        r = (m.get(plant) or {}).get(name)
-        return None if r is None else r.get(key)
-
-    rows = [
-        ["Fig. 3 std x1 / x2 / x3 [cm]", _fmt(PAPER_SEC2["fig3_std_cm"]), _fmt(get("cc", "fig3", "std_cm")), _fmt(get("twin", "fig3", "std_cm"))],
-        ["repeatability D [mm]", _fmt(PAPER_SEC2["D_m"], 1e3, 1), "— (deterministic)", _fmt(get("twin", "repeatability", "D_m"), 1e3, 1)],
-        ["time to equilibrium, max [s]", "up to ~20", "0 (instant)", _fmt(get("twin", "settling", "max_s"), 1, 1)],
-    ]
-    t1 = (m.get("twin") or {}).get("table1")
-    if t1:
-        for row, paper, twin in zip(t1["paper_seg3_rows"], t1["paper_seg3_length_m"], t1["twin_seg3_length_m"]):
-            p = " ".join("1.2" if c == "1" else "0" for c in row)
-            rows.append([f"Table I seg. 3, p = ({p}) bar: lengths [cm]", _fmt(paper, 100, 2), "— (ranges from twin)", _fmt(twin, 100, 2)])
-        rows.append(["Table I seg. 3, largest abs(twin - paper) [mm]", "—", "—", _fmt(t1["max_abs_error_seg3_m"], 1e3, 1)])
-    lines = [
-        f"# Sec. II on the CC plant and the twin ({config.requested or config.experiment})",
-        "",
-        _run_note(config),
-        "",
-        "## Paper vs CC plant vs twin",
-        "",
-        markdown_table(["quantity", "paper", "CC plant", "twin"], rows),
-        "",
-        "CC plant: the constant-curvature model is instant and noise-free, so repeatability and settling are trivial there; "
-        "its actuation ranges (Table I) are measured on the twin (DESIGN.md), so Table I is a twin-only comparison.",
-        "",
-        "## Figures",
-        "",
-    ]
-    for png in sorted(run.path.rglob("*.png")):
-        rel = png.relative_to(run.path)
-        lines += [f"![{rel.stem}]({rel.as_posix()})", ""]
-    lines += _video_lines(m.get("videos"))
-    return "\n".join(lines) + "\n", rows
 
 
 # ---- Sec. IV -------------------------------------------------------------------------------------------
@@ -261,38 +276,68 @@ def _feedback_config(config: ReproduceConfig):  # noqa: ANN202
     return FeedbackConfig(feedforward_s=config.feedforward_s, feedback_s=config.feedback_s)
 
 
-def _reached(plant_name: str, seed: int, learner_path: str, X: NDArray[np.float64], config: ReproduceConfig) -> dict[str, NDArray[np.float64]]:
-    """Final learner re-evaluated on a fresh plant: reached points without and with feedback (3-D figs)."""
+def _reevaluate(plant_name: str, seed: int, learner_path: str, X: NDArray[np.float64], config: ReproduceConfig,
+                stage: Stage, film: Path | None) -> tuple[dict[str, NDArray[np.float64]], dict[str, Any] | None]:
+    """Final learner re-evaluated on a fresh plant: reached points without and with feedback (3-D figures).
+
+    With ``film`` (a folder) the evaluation is filmed as it runs (grid.mp4, grid.png there); returns
+    the reached points and the video's info (None without).
+    """
     from experiments.plants import make_plant
     from learning.evaluation import evaluate
     from learning.feedback import run_feedback
     from learning.llm import LocalLinearMap
 
     g = LocalLinearMap.load(learner_path)
-    plant = make_plant(plant_name, seed=seed)
-    r = evaluate(g, plant, X, seconds=config.settle_s)
+    plant = MeteredPlant(make_plant(plant_name, seed=seed), stage, COSTS[plant_name])
+    info = None
+    if film is not None:
+        from experiments.render import film_evaluation
+
+        t0 = time.perf_counter()
+        r, info = film_evaluation(g, plant, X, _render_config(config, "grid", seed=config.seed), film, on_frame=lambda: stage.units(FRAME_S))
+        info["wall_s"] = time.perf_counter() - t0
+        stage.log(f"video grid: {info['frames']} frames, filmed during the re-evaluation -> {info['video']}")
+    else:
+        r = evaluate(g, plant, X, seconds=config.settle_s)
     plant.reset()
     fb = run_feedback(g, plant, X, _feedback_config(config), batch=plant_name == "cc")
-    return {"x_ff": r.x, "x_fb": fb.reached.x}
+    return {"x_ff": r.x, "x_fb": fb.reached.x}, info
 
 
-def run_sec4(config: ReproduceConfig, run: RunFolder, log: Callable[[str], None]) -> dict[str, Any]:
-    """One run_experiment per plant, then everything the figures need (arrays saved in the run folder)."""
-    from experiments.babble import run_experiment, summarise
+def run_sec4(config: ReproduceConfig, run: RunFolder, progress: RunProgress, resume: bool = False) -> dict[str, Any]:
+    """One run_experiment per plant, then everything the figures need (arrays saved in the run folder).
+
+    ``resume``: each plant's trials continue from their checkpoints in ``<plant>/`` (babble --resume).
+    """
+    from experiments.babble import plant_factory_for, run_experiment, summarise
     from learning.workspace import grid_layer, target_grid
 
     metrics: dict[str, Any] = {"plants": {}}
+    ok, how = video_status(config) if "twin" in config.plants else (False, "")
     for plant in config.plants:
         t0 = time.perf_counter()
         tc = _trial_config(config, plant)
-        log(f"[{plant}] {tc.trials} trial(s) x {tc.samples} samples")
-        # a picklable progress callback lets run_experiment run the trials in parallel processes
-        results, grid = run_experiment(tc, out=run.path / plant, progress=print if log is print else None)
+        with progress.stage(_trial_stage(tc)) as stage:
+            stage.log(f"[{plant}] {tc.trials} trial(s) x {tc.samples} samples")
+            parallel = _parallel(tc.trials)
+            cost = scaled(COSTS[plant], math.ceil(tc.trials / parallel) / tc.trials)  # wall time, not work, on the bar
+            if not progress.enabled:
+                results, grid = run_experiment(tc, out=run.path / plant, resume=resume)
+            elif parallel > 1:
+                with stage.remote() as link:  # trials in worker processes report through a queue
+                    results, grid = run_experiment(tc, MeteredFactory(plant_factory_for(tc), link, cost), out=run.path / plant,
+                                                   progress=link.log, resume=resume)
+            else:
+                results, grid = run_experiment(tc, MeteredFactory(plant_factory_for(tc), stage, cost), out=run.path / plant,
+                                               progress=stage.log, workers=1, resume=resume)
         wall = time.perf_counter() - t0
         X = target_grid(grid)
         t1 = time.perf_counter()
-        re = _reached(plant, results[0].seed, results[0].learner_path, X, config) if results[0].learner_path else {}
-        log(f"[{plant}] {len(results)} trial(s) in {wall:.1f} s; re-evaluation for the 3-D figures {time.perf_counter() - t1:.1f} s")
+        with progress.stage(_reevaluation_stage(plant, config)) as stage:
+            film = run.path if plant == "twin" and ok else None
+            re, grid_video = _reevaluate(plant, results[0].seed, results[0].learner_path, X, config, stage, film) if results[0].learner_path else ({}, None)
+            stage.log(f"[{plant}] {len(results)} trial(s) in {wall:.1f} s; re-evaluation for the 3-D figures {time.perf_counter() - t1:.1f} s")
         trials = [r.to_json() for r in results]
         per_trial = [
             {
@@ -339,38 +384,17 @@ def run_sec4(config: ReproduceConfig, run: RunFolder, log: Callable[[str], None]
                 "feedback_mean_m": float(np.linalg.norm(re["x_fb"] - X, axis=1).mean()) if re else None,
             },
         }
-    if "twin" in config.plants:
+        if plant == "twin":
+            metrics["videos"] = {"gl_backend": how, **({"grid": grid_video} if grid_video else {})} if ok else {"skipped": how}
+    with progress.stage("figures"):
+        plot_sec4(config, run)
+    if ok:
         learner = Path(metrics["plants"]["twin"]["trials"][0]["learner"] or "")
-        kinds: dict[str, dict[str, Any]] = {
-            "babble": dict(seed=config.seed, samples=config.babble_video_samples or 1, every=config.video_every),
-        }
-        if learner.is_file():
-            kinds["grid"] = dict(seed=config.seed, learner=learner)
-            kinds["feedback"] = dict(seed=config.seed, learner=learner, every=config.video_every)
-        metrics["videos"] = _videos(config, run.path, kinds, log)
+        for kind, kw in _video_kinds(config, learner if learner.is_file() else None).items():
+            if kind == "feedback" and kw["learner"] is None:
+                continue  # nothing learned to show
+            metrics["videos"][kind] = _render(config, run.path, kind, progress, **kw)
     return metrics
-
-
-def _agg(per_trial: list[dict[str, Any]], key: str) -> float | None:
-    v = [t[key] for t in per_trial if t.get(key) is not None and np.isfinite(t[key])]
-    return float(np.mean(v)) if v else None
-
-
-def _met(value: float | None, op: str, thr: float) -> str:
-    if value is None:
-        return "not measured"
-    ok = value <= thr if op == "<=" else value >= thr if op == ">=" else abs(value) <= thr
-    return "**met**" if ok else "**missed**"
-
-
-def targets_table(metrics: dict[str, Any]) -> list[dict[str, Any]]:
-    """The issue's targets on the twin (mean over trials) with met / missed."""
-    tw = metrics["plants"].get("twin")
-    out = []
-    for label, key, op, thr in TARGETS:
-        v = _agg(tw["table3"], key) if tw else None
-        out.append({"target": label, "key": key, "op": op.strip("|"), "threshold": thr, "twin": v, "status": _met(v, op, thr).strip("*")})
-    return out
 
 
 def plot_sec4(config: ReproduceConfig, run: RunFolder) -> list[Path]:
@@ -453,139 +477,33 @@ def plot_sec4(config: ReproduceConfig, run: RunFolder) -> list[Path]:
     return paths
 
 
-def report_sec4(config: ReproduceConfig, m: dict[str, Any], run: RunFolder) -> tuple[str, list[list[str]]]:
-    plants = m["plants"]
-    cm = lambda v: _fmt(v, 100, 2)  # noqa: E731
-    cc = lambda v: _fmt(v, 1, 3)  # noqa: E731
-    P = PAPER_TABLE3
-    rows = []
-    for label, key, conv in (
-        ("final mean E^X [cm]", "ff_mean_m", cm),
-        ("final median E^X [cm]", "ff_median_m", cm),
-        ("failure correlation C (feedforward)", "ff_failure_corr", cc),
-        ("feedback: mean E^X [cm]", "fb_mean_m", cm),
-        ("feedback: median E^X [cm]", "fb_median_m", cm),
-        ("feedback: failure correlation C", "fb_failure_corr", cc),
-    ):
-        rows.append([label, conv(float(np.mean(P[key]))), *(conv(_agg(plants[p]["table3"], key)) if p in plants else "—" for p in PLANT_NAMES)])
-    for label, key in (("initial mean E^X (t = 0) [cm]", "initial_mean_m"), ("angular part after 1st evaluation [cm]", "angular_first_eval_m"), ("angular part, final [cm]", "angular_final_m")):
-        rows.append([label, cm(PAPER_SEC4[key]), *(cm(plants[p]["summary"][key]["mean"]) if p in plants else "—" for p in PLANT_NAMES)])
-    rows.append(["radial part, final [cm]", "—", *(cm(plants[p]["summary"]["radial_final_m"]["mean"]) if p in plants else "—" for p in PLANT_NAMES)])
-    for a in config.feedback_alphas:
-        for label, k, conv in (("mean E^X [cm]", "mean_m", cm), ("failure correlation C", "failure_corr", cc)):
-            key = f"feedback_alpha_{a:g}_{k}"
-            rows.append([f"feedback alpha = {a:g} (paper 0.02): {label}", "—",
-                         *(conv((plants[p]["summary"].get(key) or {}).get("mean")) if p in plants else "—" for p in PLANT_NAMES)])
-    rows.append(["held-out random targets, mean E^X [cm]", "—", *(cm(plants[p]["summary"]["heldout_mean_m"]["mean"]) if p in plants else "—" for p in PLANT_NAMES)])
-
-    t3 = []
-    n = max([len(plants[p]["table3"]) for p in plants] + [3])
-    for i in range(n):
-        row = [f"trial {i + 1}"]
-        for key in ("ff_mean_m", "ff_median_m", "ff_failure_corr", "fb_mean_m", "fb_median_m", "fb_failure_corr"):
-            conv = cc if "corr" in key else cm
-            vals = [conv(P[key][i]) if i < 3 else "—"]
-            vals += [conv(plants[p]["table3"][i][key]) if p in plants and i < len(plants[p]["table3"]) else "—" for p in PLANT_NAMES]
-            row.append(" / ".join(vals))
-        t3.append(row)
-    tg = targets_table(m)
-    lines = [
-        ("# Main job: goal babbling on the twin, evaluation, feedback, videos" if config.experiment == "main"
-         else f"# Sec. IV on the CC plant and the twin ({config.requested or config.experiment})"),
-        "",
-        _run_note(config),
-        "",
-        "## Paper vs CC plant vs twin",
-        "",
-        f"Final numbers after T = {config.samples} samples, mean over {config.trials} trial(s); paper: mean over its 3 trials "
-        f"(Table III, Sec. IV-A); evaluation hold {config.settle_s:g} s per target; feedback: Sec. IV-C protocol "
-        f"({config.feedforward_s:g} s feedforward, {config.feedback_s:g} s loop at 5 Hz, alpha = 0.02; paper 5 s + 15 s).",
-        "",
-        markdown_table(["quantity", "paper (robot)", "CC plant", "twin"], rows),
-        "",
-        "## Targets on the twin (issue #5)",
-        "",
-        markdown_table(["target", "threshold", "twin", "status"],
-                       [[t["target"], f"{t['op']} {t['threshold']:g}" + (" m" if t["key"].endswith("_m") else ""), _fmt(t["twin"], 1, 4), f"**{t['status']}**"] for t in tg]),
-        "",
-        "## Table III per trial (paper / CC plant / twin)",
-        "",
-        markdown_table(["", "ff mean [cm]", "ff median [cm]", "ff C", "fb mean [cm]", "fb median [cm]", "fb C"], t3),
-        "",
-        "## Figures",
-        "",
-        "Fig. 5 (a-c): error curves over samples, every trial.",
-        "",
-        "![fig5](fig5_curves.png)",
-        "",
-        "Fig. 6: effector samples x_t recorded during babbling (every 10th), first trial.",
-        "",
-        "![fig6](fig6_samples.png)",
-        "",
-        "Fig. 7: error histograms at t = 0, the evaluation nearest 9 000 and the end (first trial); 3-D: targets (red) vs "
-        "reached points (blue) of the final learner, re-evaluated on a fresh plant.",
-        "",
-        "![fig7](fig7_histograms.png)",
-        "",
-        "Fig. 9: with Cartesian feedback (histogram from the trial; 3-D from the re-evaluation).",
-        "",
-        "![fig9](fig9_feedback.png)",
-        "",
-    ]
-    lines += _video_lines(m.get("videos"))
-    lines += ["## Wall time", "", markdown_table(["plant", "trials", "wall [s]"], [[p, len(plants[p]["table3"]), f"{plants[p]['wall_s']:.1f}"] for p in plants]), ""]
-    return "\n".join(lines) + "\n", rows
-
-
-def _video_lines(videos: dict[str, Any] | None) -> list[str]:
-    if not videos:
-        return []
-    if "skipped" in videos:
-        return ["## Videos", "", f"Skipped: {videos['skipped']}", ""]
-    lines = ["## Videos", "", f"Rendered offscreen ({videos.get('gl_backend')}):", ""]
-    for kind, info in videos.items():
-        if isinstance(info, dict) and "video" in info:
-            rel = Path(info["video"]).name
-            extra = f", grid mean {info['mean_m'] * 100:.2f} cm" if "mean_m" in info else ""
-            lines.append(f"- [{rel}]({rel}) — {kind}, {info['frames']} frames{extra}")
-    return lines + [""]
-
-
-def _run_note(config: ReproduceConfig) -> str:
-    note = f"Run `{config.requested or config.experiment}`: plants {', '.join(config.plants)}, seed {config.seed}"
-    if config.experiment != "sec2":
-        note += f", {config.trials} trial(s) x {config.samples} samples, evaluation every {config.eval_every}"
-    if config.quick:
-        note += ". **Quick mode**: sizes for tests, the numbers are not comparable with the paper"
-    return note + "."
-
-
 # ---- driver --------------------------------------------------------------------------------------------
-def reproduce(config: ReproduceConfig, log: Callable[[str], None] = print) -> dict[str, Any]:
-    """Run one experiment into ``root/<experiment>/<run-id>/``; returns a summary with the report's path."""
-    run_id = config.run_id or _dt.datetime.now().strftime("%Y%m%d-%H%M%S") + ("-quick" if config.quick else "")
-    run = RunFolder.new(config.experiment, config.root, run_id)
+def reproduce(config: ReproduceConfig, progress: RunProgress | None = None, resume: bool = False) -> dict[str, Any]:
+    """Run one experiment into ``root/<experiment>/<run-id>/``; returns a summary with the report's path.
+
+    ``progress``: the run's progress (default: plain lines); ``resume``: continue the trials of an
+    interrupted run in that folder from their checkpoints.
+    """
+    if config.run_id is None:
+        config = replace(config, run_id=stamp() + ("-quick" if config.quick else ""))
+    progress = progress or RunProgress(plan(config), bar=False)
+    run = RunFolder(run_folder(config))
     run.write_config(config)
     t0 = time.perf_counter()
     if config.experiment == "sec2":
-        metrics = run_sec2(config, run, log)
+        metrics = run_sec2(config, run, progress)
         metrics["wall_s"] = time.perf_counter() - t0
-        text, rows = report_sec2(config, metrics, run)
+        text, head, rows = report_sec2(config, metrics, run.path)
     else:
-        metrics = run_sec4(config, run, log)
-        plot_sec4(config, run)
-        metrics["targets"] = targets_table(metrics)
+        metrics = run_sec4(config, run, progress, resume)
+        metrics["targets"] = targets_table(config, metrics)
         metrics["wall_s"] = time.perf_counter() - t0
-        text, rows = report_sec4(config, metrics, run)
-    metrics["table"] = rows
+        text, head, rows = report_sec4(config, metrics, run.path)
+    metrics["header"], metrics["table"] = head, rows
     run.write_metrics(metrics)
     report = run.write_report(text)
     return {"experiment": config.experiment, "requested": config.requested, "folder": str(run.path), "report": str(report),
-            "wall_s": metrics["wall_s"], "table": rows, "targets": metrics.get("targets")}
-
-
-# Sec. V (and the Table I drift) live in experiments.nonstationary; reproduce forwards to it.
-NONSTATIONARY = ("fig10a", "fig10b", "fig11", "table1-drift")
+            "wall_s": metrics["wall_s"], "header": head, "table": rows, "targets": metrics.get("targets")}
 
 
 def names_for(name: str) -> list[str]:
@@ -594,79 +512,122 @@ def names_for(name: str) -> list[str]:
     return [name]
 
 
-def _run_nonstationary(name: str, args: argparse.Namespace) -> int:
-    """`bha reproduce fig10a|fig10b|fig11|table1-drift` = `bha nonstationary NAME` with the same options."""
-    from experiments import nonstationary_cli
+# ---- CLI -----------------------------------------------------------------------------------------------
+def plant_list(text: str) -> tuple[str, ...]:
+    """argparse type of --plants: comma-separated distinct plant names."""
+    plants = tuple(p.strip() for p in text.split(",") if p.strip())
+    if not plants or any(p not in PLANT_NAMES for p in plants) or len(set(plants)) != len(plants):
+        raise argparse.ArgumentTypeError(f"need distinct names from {', '.join(PLANT_NAMES)} separated by commas, got {text!r}")
+    return plants
 
-    argv = [name, "--seed", str(args.seed), "--out", str(args.out / "nonstationary" / name)]
-    if args.plants is not None:
-        plants = sorted({p.strip() for p in args.plants.split(",") if p.strip()})
-        argv += ["--plant", plants[0] if len(plants) == 1 else "both"]
-    for flag, value in (("--trials", args.trials), ("--samples", args.samples), ("--eval-every", args.eval_every)):
-        if value is not None:
-            argv += [flag, str(value)]
-    argv += ["--quick"] * bool(args.quick) + ["--json"] * bool(args.json)
-    parser = argparse.ArgumentParser(prog=f"bha reproduce {name}")
-    nonstationary_cli.add_arguments(parser)
-    return int(nonstationary_cli.run(parser.parse_args(argv)) or 0)
+
+def add_run_arguments(parser: argparse.ArgumentParser, main: bool = False) -> None:
+    """The options `bha reproduce` and `bha main` share (``main``: the main job's defaults in the help)."""
+    c = cli_checks
+    parser.add_argument("--quick", action="store_true", help="test sizes (1 trial, 600 samples, few frames); numbers not comparable")
+    parser.add_argument("--samples", type=c.positive_int, default=None,
+                        help="samples per trial (default 20000)" if main else "samples per trial (default 90000; main 20000)")
+    parser.add_argument("--eval-every", type=c.positive_int, default=None,
+                        help="evaluation interval (default 5000)" if main else "evaluation interval (default 9000; main 5000)")
+    parser.add_argument("--seed", type=c.seed, default=0, help="seed of the first trial (trial i uses seed + i)")
+    parser.add_argument("--out", type=c.output_dir, default="results",
+                        help="results root: writes OUT/main/RUN_ID/" if main else "results root: writes OUT/NAME/RUN_ID/")
+    parser.add_argument("--run-id", type=c.run_id, default=None, help="run folder name, a plain name (default: a time stamp)")
+    c.add_run_folder_options(parser, resume="continue an interrupted run (needs --run-id): its trials continue from their "
+                             "checkpoints, the rest is redone")
+    parser.add_argument("--no-video", action="store_true", help="do not render videos")
+    parser.add_argument("--alpha", type=c.positive_float, nargs="+", default=None,
+                        help="extra feedback gains measured beside the paper's alpha = 0.02, e.g. 0.1 (default: none)")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON (and no progress)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "name",
+        "name", choices=NAMES, metavar="NAME",
         help="sec2 (aliases fig3, table1), sec4 (aliases fig5, fig6, fig7, table3, fig9), main, "
         "fig10a, fig10b, fig11, table1-drift (Sec. V, via `bha nonstationary`), or all",
     )
-    parser.add_argument("--quick", action="store_true", help="test sizes (1 trial, 600 samples, few frames); numbers not comparable")
-    parser.add_argument("--plants", default=None, help="comma-separated plants, e.g. cc,twin (default: both; main: twin)")
-    parser.add_argument("--trials", type=int, default=None, help="trials per plant (default 3; main 1)")
-    parser.add_argument("--samples", type=int, default=None, help="samples per trial (default 90000; main 20000)")
-    parser.add_argument("--eval-every", type=int, default=None, help="evaluation interval (default 9000; main 5000)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the first trial")
-    parser.add_argument("--out", type=Path, default=Path("results"), help="results root: writes OUT/<experiment>/<run-id>/")
-    parser.add_argument("--run-id", default=None, help="run folder name (default: a time stamp)")
-    parser.add_argument("--no-video", action="store_true", help="do not render videos")
-    parser.add_argument("--alpha", type=float, nargs="+", default=None,
-                        help="extra feedback gains measured beside the paper's alpha = 0.02 (e.g. 0.05 0.1)")
-    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.add_argument("--plants", type=plant_list, default=None, help="comma-separated plants, e.g. cc,twin (default: both; main: twin)")
+    parser.add_argument("--trials", type=cli_checks.positive_int, default=None, help="trials per plant (default 3; main 1)")
+    add_run_arguments(parser)
 
 
 def config_from_args(args: argparse.Namespace, name: str) -> ReproduceConfig:
-    plants = None
-    if args.plants is not None:
-        plants = tuple(p.strip() for p in args.plants.split(",") if p.strip())
     return preset(
-        name, quick=args.quick, plants=plants, trials=args.trials, samples=args.samples, eval_every=args.eval_every,
+        name, quick=args.quick, plants=args.plants, trials=args.trials, samples=args.samples, eval_every=args.eval_every,
         seed=args.seed, root=args.out, run_id=args.run_id, videos=not args.no_video,
         feedback_alphas=tuple(getattr(args, "alpha", None) or ()) or None,
     )
 
 
-def _print_summary(s: dict[str, Any]) -> None:
-    print(f"\n{s['requested'] or s['experiment']}: {s['wall_s']:.1f} s")
-    rows = [["", "paper", "CC plant", "twin"], *s["table"]]
-    w = [max(len(str(r[i])) for r in rows) for i in range(4)]
-    for r in rows:
-        print(f"{r[0]:<{w[0]}}  " + "  ".join(f"{r[i]:>{w[i]}}" for i in range(1, 4)))
-    for t in s.get("targets") or []:
-        print(f"target {t['target']} {t['op']} {t['threshold']:g}: twin {_fmt(t['twin'], 1, 4)} -> {t['status']}")
-    print(f"report: {s['report']}")
+def _nonstationary_args(name: str, args: argparse.Namespace) -> argparse.Namespace:
+    """`bha reproduce fig10a|fig10b|fig11|table1-drift` = `bha nonstationary NAME` with the same options,
+    into OUT/NAME/RUN_ID."""
+    from experiments import nonstationary_cli
+
+    argv = [name, "--seed", str(args.seed), "--out", str(args.out / name / args.run_id)]
+    if args.plants is not None:
+        argv += ["--plant", args.plants[0] if len(args.plants) == 1 else "both"]
+    for flag, value in (("--trials", args.trials), ("--samples", args.samples), ("--eval-every", args.eval_every)):
+        if value is not None:
+            argv += [flag, str(value)]
+    argv += ["--quick"] * bool(args.quick) + ["--json"] * bool(args.json) + ["--overwrite"] * bool(args.overwrite)
+    parser = cli_checks.Parser(prog=f"bha reproduce {name}")
+    nonstationary_cli.add_arguments(parser)
+    return parser.parse_args(argv)
+
+
+def _config_doc(config: ReproduceConfig) -> dict[str, Any]:
+    """What must agree for --resume (the root and the name typed may differ)."""
+    doc = json.loads(json.dumps(to_jsonable(config)))
+    return {k: v for k, v in doc.items() if k not in ("root", "requested")}
+
+
+def check(args: argparse.Namespace) -> None:
+    """All configurations and run folders, before anything runs (`all` checks every part)."""
+    from experiments import nonstationary_cli
+
+    names = names_for(args.name)
+    if args.resume:
+        if args.run_id is None:
+            raise ValueError("--resume: needs --run-id (the run to continue)")
+        sec5 = [n for n in names if n in NONSTATIONARY]
+        if sec5:
+            raise ValueError(f"--resume: {', '.join(sec5)} cannot be resumed (use `bha nonstationary NAME --finish`)")
+    if args.run_id is None:
+        args.run_id = stamp() + ("-quick" if args.quick else "")  # one id for every part of the run
+    cli_checks.check_ranges()
+    args._configs = [config_from_args(args, n) for n in names if n not in NONSTATIONARY]
+    for config in args._configs:
+        folder = run_folder(config)
+        cli_checks.check_run_folder(folder, "--run-id", args.resume, args.overwrite)
+        if args.resume:
+            saved = cli_checks.read_json_file(folder / "config.json", "run configuration")
+            if not isinstance(saved, dict) or {k: v for k, v in saved.items() if k not in ("root", "requested")} != _config_doc(config):
+                raise ValueError(f"--resume: {folder / 'config.json'} differs from this run's configuration (same options as the run to resume?)")
+    args._nonstationary = [_nonstationary_args(n, args) for n in names if n in NONSTATIONARY]
+    for ns in args._nonstationary:
+        nonstationary_cli.check(ns)
 
 
 def run(args: argparse.Namespace) -> int:
-    names = names_for(args.name)
-    sec5 = [n for n in names if n in NONSTATIONARY]
-    names = [n for n in names if n not in NONSTATIONARY]
-    configs = [config_from_args(args, n) for n in names]  # validate everything before running
+    from experiments import nonstationary_cli
+
+    configs, ns_runs = args._configs, args._nonstationary
     if any(c.videos and "twin" in c.plants for c in configs) and not os.environ.get("MUJOCO_GL"):
         gl_status()  # choose the GL backend before the twin imports mujoco (reason printed when rendering)
-    log = (lambda s: None) if args.json else print
-    summaries = [reproduce(c, log) for c in configs]
+    stages = [s for c in configs for s in plan(c)] + [(f"{ns.name}: {p}", nonstationary_cli.estimate_s(ns, p)) for ns in ns_runs for p in nonstationary_cli.plants_of(ns)]
+    summaries = []
+    with RunProgress(stages, enabled=not args.json) as progress:
+        for c in configs:
+            if args.overwrite:
+                cli_checks.clear_run_folder(run_folder(c))
+            summaries.append(reproduce(c, progress, resume=args.resume))
+        for ns in ns_runs:
+            nonstationary_cli.run(ns, progress)
     if args.json and summaries:
         print(json.dumps(to_jsonable(summaries if len(summaries) > 1 else summaries[0])))
     else:
         for s in summaries:
-            _print_summary(s)
-    for name in sec5:
-        _run_nonstationary(name, args)
+            print_summary(s)
     return 0
