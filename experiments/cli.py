@@ -26,7 +26,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "nonstationary": ("experiments.nonstationary_cli", "Figs. 10a/10b/11 and Table I drift: nonstationary plants, learning on vs off (Sec. V-B, V-C, II-C)"),
     "render": ("experiments.render", "offscreen videos of the twin: babbling, evaluation grid, feedback, posture"),
     "reproduce": ("experiments.reproduce", "reproduce the paper's experiments (sec2, sec4, main, all) into a results folder with report.md"),
-    "main": ("experiments.main_job", "the main job: one 20 000-sample twin trial with evaluation, feedback, videos and a report (about 2-4 min on 2 cores)"),
+    "main": ("experiments.main_job", "the main job: one 20 000-sample twin trial with evaluation, feedback, videos and a report (about 3 min on 2 cores, see README)"),
 }
 
 
@@ -80,6 +80,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # stdout closed by the reader (e.g. `| head`): nothing left to say
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except Exception as exc:  # a failure while working (simulation, rendering, disk): one line unless debugging
         if debug_wanted(args):
             raise

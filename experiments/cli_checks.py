@@ -144,11 +144,12 @@ def check_output_dir(path: Path) -> Path:
 def check_output_file(path: Path) -> Path:
     """``path`` can be written as a file: not a folder, not on a kernel file system, its folder writable."""
     path = Path(path)
+    root = _kernel_fs(path)
+    if root is not None:
+        raise ValueError(f"{path} is under {root}, a kernel file system, not a place for results")
     if path.is_dir():
         raise ValueError(f"{path} is a folder, need a file name")
     check_output_dir(path.parent)
-    if _kernel_fs(path) is not None:
-        raise ValueError(f"{path} is under {_kernel_fs(path)}, a kernel file system, not a place for results")
     return path
 
 

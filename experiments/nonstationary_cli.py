@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 from dataclasses import replace
 from pathlib import Path
 
@@ -36,6 +37,7 @@ from experiments.nonstationary import (
 )
 
 NAMES = (*EXPERIMENTS, "table1-drift")
+SAMPLE_PERIOD_S = 0.2  # [s] both plants' default (5 Hz, Sec. IV-A)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -123,21 +125,20 @@ def _log_lines(cfg) -> int:  # noqa: ANN001 - NonstationaryConfig
 
 
 def estimate_s(args: argparse.Namespace, plant: str) -> float:
-    """[s] estimated wall time of one plant's run (experiments.progress: a plant's work, learning on
-    and off after T_s, trials spread over the cores)."""
+    """[s] estimated wall time of one plant's run (experiments.progress costs): babbling with learning on,
+    and off after T_s, an evaluation of the 120 targets per progress line, trials spread over the cores."""
     from experiments.parallel import default_workers
     from experiments.progress import COSTS
 
     cost = COSTS[plant]
+    per_sample = cost.per_step + cost.per_sim_s * SAMPLE_PERIOD_S
     if args.name == "table1-drift":
-        cfg = _table1_config(args)
-        return cfg.samples * (cost.per_step + cost.per_sim_s * 0.2) + 2 * 24 * 20 * cost.per_sim_s  # two Table I measurements
+        table1 = 3 * 8 * 20.0 * cost.per_sim_s  # 3 segments x 8 pressure combinations, 20 s each
+        return _table1_config(args).samples * per_sample + 2 * table1  # before and after
     cfg = _config(args, plant)
-    steps = cfg.samples + (cfg.samples - cfg.onset)
-    holds = _log_lines(cfg) / cfg.trials * 120 * cfg.settle_s
-    per_trial = steps * (cost.per_step + cost.per_sim_s * 0.2) + holds * (cost.per_sim_s + cost.per_posture / cfg.settle_s)
-    workers = cfg.workers or default_workers()
-    return per_trial * -(-cfg.trials // max(1, min(workers, cfg.trials)))
+    evaluations = _log_lines(cfg) / cfg.trials
+    per_trial = (2 * cfg.samples - cfg.onset) * per_sample + evaluations * 120 * (cost.per_posture + cost.per_sim_s * cfg.settle_s)
+    return per_trial * math.ceil(cfg.trials / max(1, min(cfg.workers or default_workers(), cfg.trials)))
 
 
 def run(args: argparse.Namespace, progress=None) -> int:  # noqa: ANN001 - experiments.progress.RunProgress
@@ -155,10 +156,8 @@ def run(args: argparse.Namespace, progress=None) -> int:  # noqa: ANN001 - exper
             res = table1_drift(_table1_config(args), out=out, progress=stage.log if progress.enabled else None)
         if own:
             progress.close()
-        if args.json:
-            print(json.dumps(res))
-        else:
-            print((out / "report.md").read_text())
+        say = print if own or not progress.enabled else progress.log
+        say(json.dumps(res) if args.json else (out / "report.md").read_text())
         return 0
     if args.from_log is not None:
         cfg = _config(args, args.plant)
@@ -193,9 +192,10 @@ def run(args: argparse.Namespace, progress=None) -> int:  # noqa: ANN001 - exper
         progress.close()
     atomic_write_text(out / "report.md", report_md(args.name, runs, nested=True))
     atomic_write_json(out / "metrics.json", metrics)
+    say = print if own or not progress.enabled else progress.log  # above the caller's bar
     if args.json:
-        print(json.dumps(metrics))
+        say(json.dumps(metrics))
     else:
-        print((out / "report.md").read_text())
-        print(f"results in {out}")
+        say((out / "report.md").read_text())
+        say(f"results in {out}")
     return 0

@@ -33,11 +33,11 @@ class PlantCost:
     per_posture: float  # [s] per posture of a batch settle (settle_many; the CC plant)
 
 
-COSTS = {
-    "cc": PlantCost(per_step=1.5e-4, per_sim_s=0.0, per_posture=8e-6),  # 90 000-sample CC trial: 14.5 s
-    "twin": PlantCost(per_step=7e-5, per_sim_s=2.7e-3, per_posture=0.0),  # main trial: 76 s for 28 400 simulated s
+COSTS = {  # idle machine
+    "cc": PlantCost(per_step=1.5e-4, per_sim_s=0.0, per_posture=8e-6),  # 90 000-sample CC trial: 14.5 s (bha bench learner)
+    "twin": PlantCost(per_step=7e-5, per_sim_s=2.7e-3, per_posture=0.0),  # main's trial: 76 s for 28 500 simulated s
 }
-FRAME_S = 0.055  # [s] one video frame: two camera views, markers, caption, encoding (main: 966 frames, 56 s)
+FRAME_S = 0.055  # [s] one video frame: two camera views, markers, caption, encoding (main's babble video: 501 in 28-31 s)
 
 
 class Link(Protocol):

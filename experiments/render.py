@@ -11,10 +11,11 @@ Four kinds, each a plain function with a :class:`RenderConfig`:
 - ``posture``  a posture command being settled by the length controller (up to 20 s, Sec. II-A).
 
 Frames show the ``side`` and ``top`` cameras of ``models/scene.xml`` side by side, drawn from one
-scene in one pass; a frame is taken every ``every``-th sample (0.2 s of simulated time each). The scene is a separate MjModel loaded from
-scene.xml; each frame copies the twin's joint positions into it (the default twin model only:
-another model variant has another nq and is refused). Without ``--learner`` the grid and feedback
-videos first babble ``pretrain`` samples (not rendered) to get an inverse estimate.
+scene in one pass; a frame is taken every ``every``-th sample (0.2 s of simulated time each). The
+scene is a separate MjModel loaded from scene.xml; each frame copies the twin's joint positions into
+it (the default twin model only: another model variant has another nq and is refused). Without
+``--learner`` the grid and feedback videos first babble ``pretrain`` samples (not rendered) to get an
+inverse estimate.
 
 The OpenGL backend is chosen (EGL, then OSMesa) before mujoco is imported; with neither, the command
 stops with a clear error.

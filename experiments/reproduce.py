@@ -27,8 +27,9 @@ in one pass. Progress: one bar over the whole run (experiments.progress).
 
 Reproduce the full Sec. IV:   bha reproduce sec4 --plants cc,twin --trials 3 --samples 90000
 
-Measured on the 2-core development machine (shared with other jobs): sec2 3.6 min, sec4 17 min
-(trials in parallel; 20 min in one process, identical numbers), quick modes 5-20 s; main: README.
+Measured on the 2-core development machine: sec2 32 s (both plants, --no-video, load ~1.5); sec4
+17 min (trials in parallel; 20 min in one process, identical numbers; measured before the twin's
+speed-up); quick modes 5-20 s; main: README.
 """
 
 from __future__ import annotations
@@ -47,7 +48,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from experiments import cli_checks
-from experiments.progress import COSTS, FRAME_S, MeteredFactory, MeteredPlant, RunProgress, Stage, scaled, trial_work, reevaluation_work
+from experiments.progress import (
+    COSTS, FRAME_S, MeteredFactory, MeteredPlant, RunProgress, Stage, reevaluation_work, scaled, trial_work,
+)
 from experiments.reproduce_report import print_summary, report_sec2, report_sec4, targets_table
 from experiments.results import RunFolder, to_jsonable
 
@@ -57,8 +60,9 @@ NONSTATIONARY = ("fig10a", "fig10b", "fig11", "table1-drift")  # Sec. V and II-C
 NAMES = ("sec2", "fig3", "table1", "sec4", "fig5", "fig6", "fig7", "table3", "fig9", "main", *NONSTATIONARY, "all")
 PLANT_NAMES = ("cc", "twin")
 SEC2_VALIDATIONS = ("fig3", "repeatability", "table1", "settling")
-# [s] wall time of each Sec. II validation (quick, full) on the twin, measured with `bha reproduce sec2`
-SEC2_S = {"fig3": (1.0, 12.0), "repeatability": (2.0, 25.0), "table1": (8.0, 60.0), "settling": (3.0, 40.0)}
+# [s] wall time of each Sec. II validation, (quick, full): `bha reproduce sec2 [--quick] --no-video`, 2 cores, load ~1.5
+SEC2_S = {("cc", "fig3"): (0.5, 0.5), ("twin", "fig3"): (2.1, 10.1), ("twin", "repeatability"): (1.4, 19.4),
+          ("twin", "table1"): (1.0, 1.0), ("twin", "settling"): (0.4, 0.8)}
 
 
 @dataclass(frozen=True)
@@ -148,9 +152,9 @@ def plan(config: ReproduceConfig) -> list[tuple[str, float]]:
 
     stages: list[tuple[str, float]] = []
     if config.experiment == "sec2":
-        for p in config.plants:
-            for name in SEC2_VALIDATIONS if p == "twin" else ("fig3",):
-                stages.append((f"{p} {name}", SEC2_S[name][0 if config.quick else 1] if p == "twin" else 1.0))
+        for (p, name), seconds in SEC2_S.items():
+            if p in config.plants:
+                stages.append((f"{p} {name}", seconds[0 if config.quick else 1]))
         if "twin" in config.plants and config.videos:
             stages.append(("video posture", FRAME_S * expected_frames(_render_config(config, "posture", **_posture_kw(config)))))
         return stages
@@ -158,9 +162,9 @@ def plan(config: ReproduceConfig) -> list[tuple[str, float]]:
         tc = _trial_config(config, p)
         rounds = math.ceil(tc.trials / _parallel(tc.trials))
         stages.append((_trial_stage(tc), rounds * trial_work(tc, COSTS[p], batch=p == "cc")))
-        film = FRAME_S * 121 if p == "twin" and config.videos else 0.0
+        film = FRAME_S * (120 + 1) if p == "twin" and config.videos else 0.0  # a frame per grid target, then the grid
         stages.append((_reevaluation_stage(p, config), reevaluation_work(tc, COSTS[p], batch=p == "cc") + film))
-    stages.append(("figures", 4.0))
+    stages.append(("figures", 2.0))  # [s] plot_sec4, measured
     if "twin" in config.plants and config.videos:
         for kind, kw in _video_kinds(config).items():
             stages.append((f"video {kind}", FRAME_S * expected_frames(_render_config(config, kind, **kw))))
@@ -577,10 +581,9 @@ def _nonstationary_args(name: str, args: argparse.Namespace) -> argparse.Namespa
     return parser.parse_args(argv)
 
 
-def _config_doc(config: ReproduceConfig) -> dict[str, Any]:
-    """What must agree for --resume (the root and the name typed may differ)."""
-    doc = json.loads(json.dumps(to_jsonable(config)))
-    return {k: v for k, v in doc.items() if k not in ("root", "requested")}
+def _resume_key(doc: Any) -> Any:
+    """What of a config.json must agree for --resume (the results root and the name typed may differ)."""
+    return {k: v for k, v in doc.items() if k not in ("root", "requested")} if isinstance(doc, dict) else doc
 
 
 def check(args: argparse.Namespace) -> None:
@@ -603,7 +606,7 @@ def check(args: argparse.Namespace) -> None:
         cli_checks.check_run_folder(folder, "--run-id", args.resume, args.overwrite)
         if args.resume:
             saved = cli_checks.read_json_file(folder / "config.json", "run configuration")
-            if not isinstance(saved, dict) or {k: v for k, v in saved.items() if k not in ("root", "requested")} != _config_doc(config):
+            if _resume_key(saved) != _resume_key(json.loads(json.dumps(to_jsonable(config)))):
                 raise ValueError(f"--resume: {folder / 'config.json'} differs from this run's configuration (same options as the run to resume?)")
     args._nonstationary = [_nonstationary_args(n, args) for n in names if n in NONSTATIONARY]
     for ns in args._nonstationary:

@@ -96,6 +96,14 @@ def video_lines(videos: dict[str, Any] | None) -> list[str]:
     return lines + [""]
 
 
+def section(title: str, *blocks: str) -> list[str]:
+    """Markdown lines of a ``## title`` section with its blocks (tables, paragraphs), blank-line separated."""
+    lines = [f"## {title}", ""]
+    for b in blocks:
+        lines += [b, ""]
+    return lines
+
+
 def _figures(run_path: Path) -> list[str]:
     lines = []
     for png in sorted(Path(run_path).rglob("*.png")):
@@ -132,14 +140,8 @@ def report_sec2(config: Any, m: dict[str, Any], run_path: Path) -> tuple[str, li
         "",
         run_note(config),
         "",
-        "## Positions and lengths [cm]",
-        "",
-        markdown_table(header(plants), rows),
-        "",
-        "## Time [s]",
-        "",
-        markdown_table(header(plants), times),
-        "",
+        *section("Positions and lengths [cm]", markdown_table(header(plants), rows)),
+        *section("Time [s]", markdown_table(header(plants), times)),
     ]
     if "cc" in plants:
         lines += ["CC plant: the constant-curvature model is instant and noise-free, so repeatability and settling are trivial there; "
@@ -233,14 +235,8 @@ def report_sec4(config: Any, m: dict[str, Any], run_path: Path) -> tuple[str, li
         f"after T = {count(PAPER_T)} (Table III, Sec. IV-A); evaluation hold {config.settle_s:g} s per target; feedback: Sec. IV-C protocol "
         f"({config.feedforward_s:g} s feedforward, {config.feedback_s:g} s loop at 5 Hz, alpha = 0.02; paper 5 s + 15 s).",
         "",
-        "## Errors [cm]",
-        "",
-        markdown_table(header(plants), dist),
-        "",
-        "## Failure correlation C (eq. 10, no unit)",
-        "",
-        markdown_table(header(plants), corrs),
-        "",
+        *section("Errors [cm]", markdown_table(header(plants), dist)),
+        *section("Failure correlation C (eq. 10, no unit)", markdown_table(header(plants), corrs)),
         "## Targets (issue #5)",
         "",
         f"The targets are the paper's values after T = {count(PAPER_T)} samples; "
