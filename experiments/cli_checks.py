@@ -124,12 +124,16 @@ def _probe_writable(folder: Path) -> str | None:
     return None
 
 
+def _not_on_kernel_fs(path: Path, what: str) -> None:
+    root = _kernel_fs(path)
+    if root is not None:
+        raise ValueError(f"{path} is under {root}, a kernel file system, not {what}")
+
+
 def check_output_dir(path: Path) -> Path:
     """``path`` can be (created and) written as a results folder; ValueError with the reason otherwise."""
     path = Path(path)
-    root = _kernel_fs(path)
-    if root is not None:
-        raise ValueError(f"{path} is under {root}, a kernel file system, not a folder for results")
+    _not_on_kernel_fs(path, "a folder for results")
     if path.exists() and not path.is_dir():
         raise ValueError(f"{path} is an existing file, not a folder")
     parent = _existing_parent(path)
@@ -144,9 +148,7 @@ def check_output_dir(path: Path) -> Path:
 def check_output_file(path: Path) -> Path:
     """``path`` can be written as a file: not a folder, not on a kernel file system, its folder writable."""
     path = Path(path)
-    root = _kernel_fs(path)
-    if root is not None:
-        raise ValueError(f"{path} is under {root}, a kernel file system, not a place for results")
+    _not_on_kernel_fs(path, "a file for results")
     if path.is_dir():
         raise ValueError(f"{path} is a folder, need a file name")
     check_output_dir(path.parent)
