@@ -65,6 +65,16 @@ def segment_params(l: NDArray[np.float64], b: float) -> tuple[NDArray, NDArray, 
     return (l1 + l2 + l3) / 3.0, (l2 + l3 - 2.0 * l1) / (3.0 * b), (l3 - l2) / (_SQRT3 * b)
 
 
+def segment_bending(q: ArrayLike, geometry: BHAGeometry = BHAGeometry()) -> NDArray[np.float64]:
+    """Bending angle theta of each segment (..., 3) [rad] for postures q (..., 9) [m]: |bending vector|."""
+    q = np.asarray(q, dtype=np.float64)
+    out = np.empty(q.shape[:-1] + (3,))
+    for s, b in enumerate(geometry.bellow_radius):
+        _, ux, uy = segment_params(q[..., 3 * s : 3 * s + 3], b)
+        out[..., s] = np.hypot(ux, uy)
+    return out
+
+
 # d(L, ux, uy)/d(l1, l2, l3) for b = 1; ux, uy rows are divided by b.
 _DPARAMS = np.array([[1 / 3, 1 / 3, 1 / 3], [-2 / 3, 1 / 3, 1 / 3], [0.0, -1 / _SQRT3, 1 / _SQRT3]])
 

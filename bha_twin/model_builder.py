@@ -1,22 +1,35 @@
 """MjSpec generator of the BHA trunk model (models/bha.xml) and its variants.
 
-Structure (per segment s = 1..3, bottom to top):
+Structure (per segment s = 1..3, bottom to top)::
 
-    parent plate ── seg{s}_disc1 ── ... ── seg{s}_creep ── ... ── seg{s}_disc{n}
+    plate 0 ── seg{s}_disc1 ── ... ── seg{s}_mid ── ... ── seg{s}_disc{n} (= plate 0 of segment s + 1)
 
-each disc link with hinge x, hinge y (pivot at mid-link) and slide z (the elastic structure), and the
-slow viscoelastic element ``seg{s}_creep`` (hinge x, hinge y, slide z, heavily damped) at mid-segment.
+Each disc link has bending hinges x and y and a twist hinge z, all pivoting at mid-link, then a stretch
+slide z. The three bellows are the structure (twin_params.SegmentParams):
 
-The top disc of segment s is the base plate of segment s + 1; the rigid ``wrist`` (ball-joint wrist and
-three-finger gripper, not actuated in the paper) is fixed on top of segment 3 and carries the ``palm``
-site ``effector_offset`` beyond the top along the segment axis (the motion-tracked point, Sec. II-A).
+* walls ``seg{s}_b{i}_wall{j}``: each bellow's polyamide wall in link j, a linear spring on the link's
+  bellow length (a fixed tendon: the length linearised at the pivot, on the bellow's line of force). The
+  lines of force narrow along the segment (taper 3 deg [festo]) and the walls soften with the bellow's
+  diameter (:func:`link_weights`), so curvature varies along a segment. The slide also carries the
+  frame's axial stiffness, the twist hinge the segment's torsion.
+* chambers ``seg{s}_b{i}``: the bellow's length linearised per link (fixed tendon). The pneumatic
+  actuator of the same name pushes along it with force = area * chamber pressure (ctrl [bar], set by the
+  plant's chamber model, bha_twin.pneumatics): through its end caps, along the bellow's local axis. The
+  tendon carries the progressive end stops (cubic spring outside [stop_min, stop_max]) and the fold damping.
+* folds ``seg{s}_b{i}_fold{k}``: elasto-plastic springs (``springyield``) on the same length, the
+  rate-independent hysteresis of the folds (twin_params.HysteresisParams).
+* ``seg{s}_mid`` at mid-segment: the bellows' lumped lateral (shear) compliance (slides x, y) and the
+  slow viscoelastic element (hinges x, y and slide ``seg{s}_creep_*``, heavily damped).
+* shapes ``seg{s}_b{i}_shape`` (visual only): spatial tendons through the plate sites, drawn as the
+  bellows' volumes.
 
-Each bellow ``seg{s}_b{i}`` is a spatial tendon through one site per plate at the geometry's azimuth
-and radius; an actuator of the same name pushes along it with force = area * chamber pressure
-(activation [bar], first-order lag of the commanded pressure ctrl [bar]). The tendon also carries the
-soft end stops (spring with a dead-band [stop_min, stop_max]) and the dry friction of the bellow.
-Cable potentiometers ``pot{k}_b{i}`` are tendons along bellow line i from the base to the top of segment
-k (Sec. II-A); :mod:`bha_twin.twin` differences them into per-bellow lengths.
+Cable potentiometers ``pot{k}_b{i}`` (spatial tendons, exact geometry) run from the base to the top of
+segment k through eyelets on every plate, ``cable_standoff`` outside the bellow's line of force and
+offset tangentially within their bundle (StructureParams); :class:`Potentiometers` differences them into
+per-bellow lengths, as on the robot ([paper] II-A). The CC model's radius b is the cables' at mid-segment.
+
+The ``home`` keyframe is the static equilibrium (gravity included) at which the differenced cable
+readings are q_home = 0.225 m: solved numerically (:func:`solve_home`).
 
 Run ``python -m bha_twin.model_builder`` to regenerate models/bha.xml (tests fail if it is stale).
 """
@@ -24,21 +37,20 @@ Run ``python -m bha_twin.model_builder`` to regenerate models/bha.xml (tests fai
 from __future__ import annotations
 
 import argparse
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from bha_twin.geometry import BELLOWS_PER_SEGMENT, N_SEGMENTS, BHAGeometry
+from bha_twin.geometry import BELLOWS_PER_SEGMENT, N_BELLOWS, N_SEGMENTS, BHAGeometry
 from bha_twin.twin_params import PA_PER_BAR, ModelConfig, SegmentParams
 
 MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
 BHA_XML = MODELS_DIR / "bha.xml"
 
-_FRICTION_IMPEDANCE = 0.999  # solimp of the bellows' dry-friction rows [1] (0.9 default: friction creeps away)
-_CREEP_MASS_SHARE = 0.02  # share of a segment's mass carried by its creep body (mid-segment plate) [1]
+_MID_MASS_SHARE = 0.02  # share of a segment's mass carried by its mid-segment body (creep, shear) [1]
 _HINGE = mujoco.mjtJoint.mjJNT_HINGE
 _SLIDE = mujoco.mjtJoint.mjJNT_SLIDE
 
@@ -58,130 +70,120 @@ POT_NAMES = tuple(pot_name(s, i) for s in range(N_SEGMENTS) for i in range(BELLO
 
 
 @dataclass(frozen=True)
-class _SegmentMechanics:
-    """Per-joint numbers of one segment after scaling and distribution over the links."""
+class SegmentLayout:
+    """Where a segment's elements sit, at the scale of the variant (all lengths [m])."""
 
-    k_link_stretch: float  # [N/m] per link slide
-    k_link_bend: float  # [N m/rad] per link hinge
-    k_creep_stretch: float  # [N/m]
-    k_creep_bend: float  # [N m/rad]
-    rest: NDArray[np.float64]  # (3,) total rest (L0 - q_home [m], alpha0 [rad], beta0 [rad])
-    link_share: float  # compliance share of one link [1]
-    creep_share: float  # compliance share of the creep element [1]
-
-
-def length_jacobian(radius: float, geometry: BHAGeometry) -> NDArray[np.float64]:
-    """d(l1, l2, l3)/d(L, alpha, beta) of a straight segment, (3, 3).
-
-    alpha, beta: rotations about the plate's x and y axes [rad]; a point (x, y) of the top plate rises
-    by y alpha - x beta.
-    """
-    az = np.asarray(geometry.bellow_azimuth)
-    return np.stack([np.ones(3), radius * np.sin(az), -radius * np.cos(az)], axis=1)
+    height: float  # segment height at home (all joints at 0) [m]
+    n: int  # links
+    force_radius: NDArray[np.float64]  # (n + 1,) radius of the bellows' lines of force on each plate
+    cable_radius: NDArray[np.float64]  # (n + 1,) radius of the cables on each plate
+    link_force_radius: NDArray[np.float64]  # (n,) line-of-force radius at each link's pivot (mid-link)
+    link_diameter: NDArray[np.float64]  # (n,) bellow diameter at each link's pivot
 
 
-def _mechanics(seg: SegmentParams, config: ModelConfig, geometry: BHAGeometry, radius: float, home: float) -> _SegmentMechanics:
-    g, ks = config.scale, config.stiffness_scale
-    n, f = config.n_discs, seg.creep_fraction
-    k_ax = ks * seg.k_axial * g
-    k_b = ks * seg.k_bend * g**3
-    rest_l = g * np.asarray(seg.rest_length)
-    L_alpha_beta = np.linalg.solve(length_jacobian(radius, geometry), rest_l)
-    rest = np.array([L_alpha_beta[0] - home, L_alpha_beta[1], L_alpha_beta[2]])
-    return _SegmentMechanics(
-        k_link_stretch=n * k_ax / (1.0 - f),
-        k_link_bend=n * k_b / (1.0 - f),
-        k_creep_stretch=k_ax / f,
-        k_creep_bend=k_b / f,
-        rest=rest,
-        link_share=(1.0 - f) / n,
-        creep_share=f,
+def layout(config: ModelConfig, geometry: BHAGeometry, segment: int) -> SegmentLayout:
+    """Plate heights and radii of ``segment`` (0-based) for ``config`` (taper and cable path switches)."""
+    g = config.scale
+    st = config.params.structure
+    seg = config.params.segments[segment]
+    height = g * geometry.home_lengths[3 * segment]
+    n = config.n_discs
+    z = np.linspace(0.0, height, n + 1)
+    zm = (np.arange(n) + 0.5) * height / n
+    slope = np.tan(np.radians(st.taper_deg)) if config.has("taper") else 0.0
+    b = g * geometry.bellow_radius[segment]  # the CC model's radius: the cables' at mid-segment
+    standoff = g * st.cable_standoff if config.has("cable_path") else 0.0
+    cable = b - slope * (z - 0.5 * height)
+    d_mid = np.sqrt(4.0 * seg.mean_area / np.pi) * g
+    return SegmentLayout(
+        height=height,
+        n=n,
+        force_radius=cable - standoff,
+        cable_radius=cable,
+        link_force_radius=b - standoff - slope * (zm - 0.5 * height),
+        link_diameter=d_mid - 2.0 * slope * (zm - 0.5 * height),
     )
 
 
-def home_state(config: ModelConfig, geometry: BHAGeometry) -> tuple[NDArray, NDArray]:
-    """Static equilibrium at the straight home posture q_home (analytic, see module docstring).
+def link_weights(config: ModelConfig, lay: SegmentLayout) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Relative stiffness of each link (n,): of a bellow wall, and of the segment in torsion.
 
-    In the straight posture every tendon force is parallel to the axis, so each joint of a segment
-    carries the same bending moment and the axial force minus the weight above it.
-
-    Returns:
-        qpos (nq,) joint positions of the ``home`` keyframe; pressure (9,) chamber pressures [bar].
+    A thin-walled bellow of the same wall and fold geometry is axially stiffer in proportion to its
+    diameter D (its bending contribution k r^2 follows from the wall's radius through the geometry);
+    three bellows at radius r resist twist in proportion to D r^2. Without the ``stiffness_profile``
+    mechanism all links are alike. Weights are normalised to mean compliance 1, so a bellow's series
+    stiffness is unchanged (the calibrated wall stiffness is the whole bellow's).
     """
-    geo = geometry.scaled(config.scale)
-    params = config.params
-    n = config.n_discs
-    grav = params.gravity if config.gravity else 0.0
-    masses = [s.mass * config.scale**3 for s in params.segments]
-    wrist = params.wrist_mass * config.scale**3
-    qpos: list[float] = []
-    pressure = np.zeros(N_SEGMENTS * BELLOWS_PER_SEGMENT)
-    for s in range(N_SEGMENTS):
-        seg = params.segments[s]
-        mech = _mechanics(seg, config, geometry, geo.bellow_radius[s], geo.home_lengths[3 * s])
-        above = sum(masses[s + 1 :]) + wrist
-        # Weight above each joint: link j carries discs j..n, the mid-segment creep element discs m..n.
-        md, mc = (1.0 - _CREEP_MASS_SHARE) * masses[s] / n, _CREEP_MASS_SHARE * masses[s]
-        w_creep = grav * (above + md * (n - n // 2) + mc)
-        w_links = [grav * (above + md * (n - j) + (mc if j < n // 2 else 0.0)) for j in range(n)]
-        # Axial: sum_j (share_j rest + (N - w_j)/k_j) = 0 (total slide deflection zero at home).
-        comp = [1.0 / mech.k_creep_stretch] + [1.0 / mech.k_link_stretch] * n
-        loads = [w_creep] + w_links
-        rest_total = mech.rest[0]
-        N = (-rest_total + sum(w * c for w, c in zip(loads, comp))) / sum(comp)
-        # Bending: moment M with share_j rest_j + M / k_j = 0 on every joint -> M = -K_total rest.
-        k_b_total = 1.0 / (1.0 / mech.k_creep_bend + n / mech.k_link_bend)
-        M = -k_b_total * mech.rest[1:]
-        forces = np.linalg.solve(length_jacobian(geo.bellow_radius[s], geometry).T, np.array([N, M[0], M[1]]))
-        area = np.asarray(seg.area) * config.scale**2
-        pressure[3 * s : 3 * s + 3] = forces / (area * PA_PER_BAR)
+    if not config.has("stiffness_profile"):
+        ones = np.ones(lay.n)
+        return ones, ones
+    ax = lay.link_diameter / lay.link_diameter.mean()
+    tw = ax * (lay.link_force_radius / lay.link_force_radius.mean()) ** 2
 
-        def joint_q(share: float, k_st: float, k_bd: float, w: float) -> list[float]:
-            return [
-                share * mech.rest[1] + M[0] / k_bd,
-                share * mech.rest[2] + M[1] / k_bd,
-                share * mech.rest[0] + (N - w) / k_st,
-            ]
+    def normalise(w: NDArray[np.float64]) -> NDArray[np.float64]:
+        return w * np.mean(1.0 / w)
 
-        m_creep = n // 2 + 1
-        for j in range(n):
-            if j + 1 == m_creep:
-                qpos += joint_q(mech.creep_share, mech.k_creep_stretch, mech.k_creep_bend, w_creep)
-            qpos += joint_q(mech.link_share, mech.k_link_stretch, mech.k_link_bend, w_links[j])
-    return np.array(qpos), pressure
+    return normalise(ax), normalise(tw)
+
+
+def bellow_offsets(radius: float | NDArray[np.float64], geometry: BHAGeometry) -> NDArray[np.float64]:
+    """(..., 3, 2) plate-plane positions of the three bellow lines at ``radius`` [m]."""
+    az = np.asarray(geometry.bellow_azimuth)
+    r = np.asarray(radius, dtype=np.float64)[..., None]
+    return np.stack([r * np.cos(az), r * np.sin(az)], axis=-1)
+
+
+def cable_offset(config: ModelConfig, geometry: BHAGeometry, radius: float, bellow: int, cable: int) -> NDArray[np.float64]:
+    """(2,) position of cable ``cable`` (0-based: top of segment cable + 1) of bundle ``bellow`` on a plate."""
+    az = geometry.bellow_azimuth[bellow]
+    spacing = config.scale * config.params.structure.cable_spacing if config.has("cable_path") else 0.0
+    t = (cable - 1) * spacing
+    return np.array([radius * np.cos(az) - t * np.sin(az), radius * np.sin(az) + t * np.cos(az)])
+
+
+def link_length_jacobians(lay: SegmentLayout, geometry: BHAGeometry) -> NDArray[np.float64]:
+    """(n, 3, 3) d(bellow lengths)/d(slide, hinge x, hinge y) of each link, linearised at its pivot.
+
+    A point (x, y) of the plate above a link's pivot rises by y alpha - x beta (alpha, beta: rotations about
+    the plate's x and y axes).
+    """
+    az = np.asarray(geometry.bellow_azimuth)
+    r = lay.link_force_radius[:, None]
+    return np.stack([np.ones((lay.n, 3)), r * np.sin(az), -r * np.cos(az)], axis=-1)
 
 
 def build_spec(
-    config: ModelConfig = ModelConfig(), geometry: BHAGeometry = BHAGeometry(), potentiometers: bool = True
+    config: ModelConfig = ModelConfig(), geometry: BHAGeometry = BHAGeometry(), home: bool = True, visual: bool = True
 ) -> mujoco.MjSpec:
     """Build the trunk model as an MjSpec (robot only, no scene).
 
     Args:
-        config: variant (disc count, scale gamma, stiffness multiplier, gravity, timestep, parameters).
-        geometry: kinematic geometry (bellow radii/azimuths, effector offset, pressure limits, home).
-        potentiometers: include the nine cable-potentiometer tendons + sensors (the committed XML does).
-            Each cable runs through the same sites as the bellows below it, so its length is exactly
-            the sum of those bellow tendons plus the rigid radial hops between plates; TwinPlant uses
-            that identity (tested) and leaves the cables out, which saves ~25 % of the physics time.
+        config: variant (disc count, scale, stiffness multiplier, gravity, timestep, mechanisms, parameters).
+        geometry: the CC model's geometry (bellow radii and azimuths, effector offset, pressure limits, home).
+        home: add the ``home`` keyframe (static equilibrium at q_home, :func:`solve_home`).
+        visual: include the bellows' shapes ``seg{s}_b{i}_shape`` (spatial tendons through the plate
+            sites, drawn as the bellows' volumes; no force). The committed XML and the scene have them;
+            the plant compiles without them.
     Returns:
         The spec; ``spec.compile()`` gives the MjModel, ``spec.to_xml()`` the MJCF.
     """
     geo = geometry.scaled(config.scale)
     params = config.params
     g, n = config.scale, config.n_discs
+    ks = config.stiffness_scale
     spec = mujoco.MjSpec()
     spec.modelname = "bha"
     spec.compiler.degree = False
     spec.compiler.autolimits = True
     opt = spec.option
     opt.timestep = config.timestep
-    # Implicit in velocity: every stiff element carries damping (Rayleigh on the joints, viscous bellows),
-    # which keeps a 20 ms step stable; PGS handles the 9 dry-friction rows fastest (README speed table).
+    # Implicit in velocity: every stiff element carries damping (Rayleigh on the walls and joints, the folds'
+    # viscous losses). No friction rows, no contacts: the only constraint rows are the hard tendon limits
+    # (a safety net), so a constant pressure gives a trunk at rest (models/README.md: rest vs step size).
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    opt.solver = mujoco.mjtSolver.mjSOL_PGS
+    opt.solver = mujoco.mjtSolver.mjSOL_NEWTON
     opt.iterations = 20
-    opt.ls_iterations = 10
-    opt.tolerance = 1e-8
+    opt.tolerance = 1e-10
     opt.gravity = [0.0, 0.0, -params.gravity if config.gravity else 0.0]
     # The trunk never touches itself or the floor in its workspace: no collision detection at all.
     opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
@@ -194,179 +196,394 @@ def build_spec(
     main.geom.conaffinity = 0
     main.geom.group = 2
     bha = spec.add_default("bha", main)
-    bha.site.size = [0.006 * g, 0, 0]
-    bha.site.group = 3
+    bha.site.size = [0.004 * g, 0, 0]
+    bha.site.group = 4
     bha.site.rgba = [0.9, 0.6, 0.1, 1.0]
     plate = spec.add_default("plate", bha)
     plate.geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
-    plate.geom.rgba = [0.85, 0.85, 0.82, 1.0]
+    plate.geom.rgba = [0.80, 0.80, 0.77, 1.0]
     plate.geom.mass = 0.0  # masses are given by <inertial>, geoms are visual only
     bellow_cls = spec.add_default("bellow", bha)
-    bellow_cls.tendon.width = 0.018 * g
-    bellow_cls.tendon.rgba = [0.95, 0.95, 0.95, 1.0]
-    bellow_cls.actuator.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
-    bellow_cls.actuator.dynprm[0] = params.pressure_tau  # chamber pressure lag [s]
+    bellow_cls.tendon.rgba = [0.93, 0.93, 0.90, 1.0]
+    bellow_cls.actuator.dyntype = mujoco.mjtDyn.mjDYN_NONE  # ctrl = chamber pressure (bha_twin.pneumatics)
     bellow_cls.actuator.gaintype = mujoco.mjtGain.mjGAIN_FIXED
     bellow_cls.actuator.biastype = mujoco.mjtBias.mjBIAS_NONE
     bellow_cls.actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-    bellow_cls.actuator.actlimited = mujoco.mjtLimited.mjLIMITED_TRUE
+    fold_cls = spec.add_default("fold", bha)
+    wall_cls = spec.add_default("wall", bha)
     pot_cls = spec.add_default("pot", bha)
-    pot_cls.tendon.width = 0.001 * g
-    pot_cls.tendon.rgba = [0.1, 0.1, 0.1, 1.0]
-    pot_cls.tendon.group = 4
-    seg_classes = []
+    pot_cls.tendon.width = 0.0012 * g
+    pot_cls.tendon.rgba = [0.15, 0.15, 0.15, 1.0]
+    pot_cls.tendon.group = 3
+
+    layouts = [layout(config, geometry, s) for s in range(N_SEGMENTS)]
     for s in range(N_SEGMENTS):
         seg = params.segments[s]
-        mech = _mechanics(seg, config, geometry, geo.bellow_radius[s], geo.home_lengths[3 * s])
-        cls = {}
-        for kind, k, tau in (
-            ("bend", mech.k_link_bend, seg.damping_tau),
-            ("stretch", mech.k_link_stretch, seg.damping_tau),
-            ("creep_bend", mech.k_creep_bend, seg.creep_tau),
-            ("creep_stretch", mech.k_creep_stretch, seg.creep_tau),
-        ):
-            d = spec.add_default(f"seg{s + 1}_{kind}", bha)
-            d.joint.type = _SLIDE if kind.endswith("stretch") else _HINGE
-            d.joint.stiffness = [k, 0.0, 0.0]
-            d.joint.damping = [tau * k, 0.0, 0.0]
-            d.joint.armature = 0.0
-            cls[kind] = d
         b = spec.add_default(f"seg{s + 1}_bellow", bellow_cls)
-        b.tendon.springlength = [g * seg.stop_min, g * seg.stop_max]
-        b.tendon.stiffness = [config.stiffness_scale * seg.k_stop * g, 0.0, config.stiffness_scale * seg.k_stop_cubic / g]
-        b.tendon.frictionloss = seg.friction * g**2
-        # Near-rigid dry friction: with the default soft friction rows (impedance 0.9) a sub-threshold
-        # force lets the bellow slip slowly and the hysteresis vanishes within 20 s (README).
-        b.tendon.solimp_friction = [_FRICTION_IMPEDANCE, _FRICTION_IMPEDANCE, 0.001, 0.5, 2.0]
-        b.tendon.solref_friction = [2.0 * config.timestep, 1.0]
-        b.tendon.damping = [config.stiffness_scale * seg.bellow_damping * g, 0.0, 0.0]
-        # Hard safety limits well outside the soft stops (never reached in normal use).
-        b.tendon.limited = mujoco.mjtLimited.mjLIMITED_TRUE
-        b.tendon.range = [g * (seg.stop_min - 0.04), g * (seg.stop_max + 0.06)]
-        b.actuator.ctrlrange = [geometry.pressure_min, geometry.pressure_max[s]]
-        b.actuator.actrange = [geometry.pressure_min, geometry.pressure_max[s]]
-        cls["bellow"] = b
-        seg_classes.append((cls, mech))
+        b.tendon.width = 0.5 * np.sqrt(4.0 * seg.mean_area / np.pi) * g  # the shape drawn as the bellow's volume
+        # progressive stops, no linear term (smooth onset); the dead band is set per bellow on the tendon
+        b.tendon.stiffness = [0.0, 0.0, ks * seg.k_stop_cubic / g]
+        b.tendon.damping = [ks * seg.bellow_damping * g, 0.0, 0.0]
+        # ctrl is the chamber gauge pressure: 0 (vented) up to the supply, with headroom for a chamber the
+        # trunk compresses faster than the valve vents it.
+        b.actuator.ctrlrange = [geometry.pressure_min, 1.5 * geometry.pressure_max[s]]
 
     # ---- bodies ----------------------------------------------------------------------------------
     base = spec.worldbody.add_body(name="base", childclass="bha")
     base.add_geom(plate, name="base_plate", size=[0.14 * g, 0.01 * g], pos=[0, 0, -0.01 * g], rgba=[0.3, 0.3, 0.32, 1])
 
-    def add_bellow_sites(body: mujoco.MjsBody, s: int, tag: str) -> None:
-        for i, (x, y) in enumerate(geo.bellow_offsets(s)):
-            body.add_site(name=f"{bellow_name(s, i)}_{tag}", pos=[x, y, 0.0])
+    def add_plate_sites(body: mujoco.MjsBody, s: int, j: int) -> None:
+        lay = layouts[s]
+        for i, (x, y) in enumerate(bellow_offsets(lay.force_radius[j], geometry)):
+            body.add_site(name=f"{bellow_name(s, i)}_{j}", pos=[x, y, 0.0])
+        for k in range(s, N_SEGMENTS):  # cables to the tops of segments s..3 pass this plate
+            for i in range(BELLOWS_PER_SEGMENT):
+                x, y = cable_offset(config, geometry, lay.cable_radius[j], i, k)
+                body.add_site(name=f"{pot_name(k, i)}_s{s + 1}_{j}", pos=[x, y, 0.0])
 
-    add_bellow_sites(base, 0, "0")
+    add_plate_sites(base, 0, 0)
     parent = base
     masses = [sp.mass * g**3 for sp in params.segments]
     for s in range(N_SEGMENTS):
-        cls, mech = seg_classes[s]
-        h = geo.home_lengths[3 * s] / n  # link height at the home posture (all joints at 0) [m]
-        r_plate = geo.bellow_radius[s] + 0.02 * g
-        # The creep element sits at mid-segment (z = n h / 2): its kink then has the same first moment
-        # as a constant-curvature arc (placing it at the base costs ~1 cm of tip accuracy, README).
-        m_creep = n // 2 + 1  # 1-based index of the first disc above the creep element
+        seg = params.segments[s]
+        lay = layouts[s]
+        h = lay.height / n
+        w_ax, w_tw = link_weights(config, lay)
+        f = seg.creep_fraction if config.has("creep") else 0.0
+        walls = ks * g * np.asarray(seg.wall_stiffness)  # (3,) whole-bellow wall stiffness [N/m]
+        frame = ks * g * seg.frame_axial
+        r_mid = float(lay.link_force_radius.mean())
+        k_bd = 0.5 * float(walls.sum()) * r_mid**2  # three bellows at 120 deg: sum k_i r^2 cos^2 = k r^2 / 2 each on average
+        k_ax = float(walls.sum()) + frame  # the segment: the bellows and the frame in parallel
+        k_tw = seg.torsion_ratio * k_bd
+        c_tw = k_tw * np.sum(1.0 / w_tw)  # series links: sum_j 1 / (c w_j) = 1 / K
+        # the frame's rest: the mean bellow rest length, stretch per link relative to the home link height
+        frame_rest = np.full(n, g * float(np.mean(seg.rest_length)) / n - h)
+        m_mid = n // 2 + 1  # 1-based index of the first disc above the mid-segment element
+        shear = config.has("shear")
+        # each bellow shears as a guided beam, 12 EI / L^3 with EI = k L D^2 / 8 (thin-walled tube)
+        k_shear = 1.5 * float(walls.sum()) * (float(lay.link_diameter.mean()) / lay.height) ** 2
+        r_plate = lay.cable_radius[-1] + 0.012 * g
         body = parent
         for j in range(n):
-            if j + 1 == m_creep:
-                offset = 0.5 * n * h - (m_creep - 1) * h
-                creep = body.add_body(name=f"seg{s + 1}_creep", pos=[0, 0, offset])
-                # Nearly massless carrier of the creep joints (bodies with joints need inertia).
-                creep.explicitinertial = True
-                creep.mass = _CREEP_MASS_SHARE * masses[s]
-                creep.ipos = [0.0, 0.0, 0.0]
-                creep.inertia = [1e-5 * masses[s]] * 3
-                creep.add_joint(cls["creep_bend"], name=f"seg{s + 1}_creep_x", axis=[1, 0, 0])
-                creep.add_joint(cls["creep_bend"], name=f"seg{s + 1}_creep_y", axis=[0, 1, 0])
-                creep.add_joint(cls["creep_stretch"], name=f"seg{s + 1}_creep_z", axis=[0, 0, 1])
-                body = creep
+            if j + 1 == m_mid and (f > 0 or shear):
+                offset = 0.5 * n * h - (m_mid - 1) * h
+                mid = body.add_body(name=f"seg{s + 1}_mid", pos=[0, 0, offset])
+                # Nearly massless carrier of the mid-segment joints (bodies with joints need inertia).
+                mid.explicitinertial = True
+                mid.mass = _MID_MASS_SHARE * masses[s]
+                mid.ipos = [0.0, 0.0, 0.0]
+                mid.inertia = [1e-5 * masses[s]] * 3
+                if shear:
+                    for name, axis in (("shear_x", [1, 0, 0]), ("shear_y", [0, 1, 0])):
+                        mid.add_joint(name=f"seg{s + 1}_{name}", type=_SLIDE, axis=axis, stiffness=[k_shear, 0, 0], damping=[seg.damping_tau * k_shear, 0, 0])
+                if f > 0:
+                    for name, axis, typ, k in (("x", [1, 0, 0], _HINGE, k_bd / f), ("y", [0, 1, 0], _HINGE, k_bd / f), ("z", [0, 0, 1], _SLIDE, k_ax / f)):
+                        mid.add_joint(name=f"seg{s + 1}_creep_{name}", type=typ, axis=axis, stiffness=[k, 0, 0], damping=[seg.creep_tau * k, 0, 0])
+                body = mid
                 pos = h - offset
             else:
                 pos = h
             disc = body.add_body(name=f"seg{s + 1}_disc{j + 1}", pos=[0, 0, pos])
-            m = (1.0 - _CREEP_MASS_SHARE) * masses[s] / n
+            m = (1.0 - (_MID_MASS_SHARE if (f > 0 or shear) else 0.0)) * masses[s] / n
             disc.explicitinertial = True
             disc.mass = m
             disc.ipos = [0, 0, -0.5 * h]  # bellow mass sits between the plates
-            ixx = m * (r_plate**2 / 4 + h**2 / 12)
-            disc.inertia = [ixx, ixx, m * r_plate**2 / 2]
-            # Hinges pivot at mid-height of the link (symmetric chord of the arc), then the slide.
-            disc.add_joint(cls["bend"], name=f"seg{s + 1}_d{j + 1}_x", axis=[1, 0, 0], pos=[0, 0, -0.5 * h])
-            disc.add_joint(cls["bend"], name=f"seg{s + 1}_d{j + 1}_y", axis=[0, 1, 0], pos=[0, 0, -0.5 * h])
-            disc.add_joint(cls["stretch"], name=f"seg{s + 1}_d{j + 1}_z", axis=[0, 0, 1])
+            ixx = m * (lay.cable_radius[j + 1] ** 2 / 4 + h**2 / 12)
+            disc.inertia = [ixx, ixx, m * lay.cable_radius[j + 1] ** 2 / 2]
+            # Bending and stretch are held by the bellow walls (fixed tendons, below); twist by the joint.
+            pivot = [0, 0, -0.5 * h]
+            disc.add_joint(name=f"seg{s + 1}_d{j + 1}_x", type=_HINGE, axis=[1, 0, 0], pos=pivot)
+            disc.add_joint(name=f"seg{s + 1}_d{j + 1}_y", type=_HINGE, axis=[0, 1, 0], pos=pivot)
+            if config.has("torsion"):
+                kt = c_tw * w_tw[j]
+                disc.add_joint(name=f"seg{s + 1}_d{j + 1}_twist", type=_HINGE, axis=[0, 0, 1], pos=pivot, stiffness=[kt, 0, 0], damping=[seg.damping_tau * kt, 0, 0])
+            kf = frame * np.sum(1.0 / w_ax) / (1.0 - f) * w_ax[j]
+            disc.add_joint(name=f"seg{s + 1}_d{j + 1}_z", type=_SLIDE, axis=[0, 0, 1], stiffness=[kf, 0, 0], damping=[seg.damping_tau * kf, 0, 0], springref=frame_rest[j])
             top = j == n - 1
-            thick = (0.012 if top else 0.004) * g
-            disc.add_geom(plate, name=f"seg{s + 1}_disc{j + 1}_geom", size=[r_plate if top else 0.6 * r_plate, thick / 2])
-            add_bellow_sites(disc, s, str(j + 1))
+            if top:  # the segment's end plate (the intermediate discs are the bellows' folds: not drawn)
+                disc.add_geom(plate, name=f"seg{s + 1}_plate", size=[r_plate, 0.006 * g])
+            add_plate_sites(disc, s, j + 1)
             if top and s + 1 < N_SEGMENTS:
-                add_bellow_sites(disc, s + 1, "0")
+                add_plate_sites(disc, s + 1, 0)
             body = disc
         parent = body
-        # springrefs: each joint holds its compliance share of the rest shape (see home_state).
-        for j, joint in enumerate((f"seg{s + 1}_creep_", *[f"seg{s + 1}_d{k + 1}_" for k in range(n)])):
-            share = mech.creep_share if j == 0 else mech.link_share
-            for axis, val in zip("xyz", (mech.rest[1], mech.rest[2], mech.rest[0])):
-                spec.joint(joint + axis).springref = share * val
+        _add_walls(spec, config, geometry, s, lay, walls * np.sum(1.0 / w_ax) / (1.0 - f), w_ax, wall_cls)
 
+    tip = params.wrist_mass * g**3 if config.has("tip_load") else 1e-4 * g**3
     wrist = parent.add_body(name="wrist")
     wrist.explicitinertial = True
-    wrist.mass = params.wrist_mass * g**3
+    wrist.mass = tip
     wrist.ipos = [0, 0, 0.5 * geo.effector_offset]
-    wrist.inertia = [wrist.mass * 0.004 * g**2] * 2 + [wrist.mass * 0.002 * g**2]
-    wrist.add_geom(name="wrist_ball", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.04 * g], pos=[0, 0, 0.03 * g], mass=0, rgba=[0.6, 0.6, 0.6, 1])
+    wrist.inertia = [tip * 0.004 * g**2] * 2 + [tip * 0.002 * g**2]
+    wrist.add_geom(name="wrist_ball", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.04 * g], pos=[0, 0, 0.04 * g], mass=0, rgba=[0.6, 0.6, 0.6, 1])
+    wrist.add_geom(name="wrist_body", type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[0.035 * g, 0.05 * g], pos=[0, 0, 0.11 * g], mass=0, rgba=[0.75, 0.75, 0.72, 1])
     for k, a in enumerate((0.0, 2 * np.pi / 3, 4 * np.pi / 3)):
-        tip = [0.05 * g * np.cos(a), 0.05 * g * np.sin(a), geo.effector_offset + 0.04 * g]
+        tip_pos = [0.055 * g * np.cos(a), 0.055 * g * np.sin(a), geo.effector_offset + 0.05 * g]
         wrist.add_geom(
-            name=f"finger{k + 1}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.012 * g, 0, 0],
-            fromto=[0.03 * g * np.cos(a), 0.03 * g * np.sin(a), 0.06 * g, *tip], mass=0, rgba=[0.2, 0.45, 0.8, 1],
+            name=f"finger{k + 1}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[0.011 * g, 0, 0],
+            fromto=[0.03 * g * np.cos(a), 0.03 * g * np.sin(a), 0.16 * g, *tip_pos], mass=0, rgba=[0.2, 0.45, 0.8, 1],
         )
     wrist.add_site(name="palm", pos=[0, 0, geo.effector_offset], size=[0.01 * g, 0, 0], rgba=[1, 0, 0, 1], group=1)
 
     # ---- tendons, actuators, sensors --------------------------------------------------------------
+    # Each chamber pushes along its bellow's local axis (through its end caps, normal to the plates): a
+    # fixed tendon = the bellow's length linearised per link. Its value is the length minus the line of
+    # force at q = 0 (``line_of_force_length``); the end stops' dead band is expressed in it.
     for s in range(N_SEGMENTS):
-        cls, _ = seg_classes[s]
-        for i in range(BELLOWS_PER_SEGMENT):
+        seg, lay = params.segments[s], layouts[s]
+        zero = line_of_force_length(lay)
+        for i, coefs in enumerate(bellow_coefficients(config, geometry, lay, s)):
             name = bellow_name(s, i)
-            t = spec.add_tendon(cls["bellow"], name=name)
-            for j in range(n + 1):
-                t.wrap_site(f"{name}_{j}")
-            area = params.segments[s].area[i] * g**2
+            t = spec.add_tendon(spec.find_default(f"seg{s + 1}_bellow"), name=name)
+            for joint, coef in coefs:
+                t.wrap_joint(joint, coef)
+            t.springlength = [g * seg.stop_min - zero, g * seg.stop_max[i] - zero]
+            # Hard safety limits well outside the soft stops (never reached in normal use, tested).
+            t.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+            t.range = [g * (seg.stop_min - 0.04) - zero, g * (seg.stop_max[i] + 0.06) - zero]
             spec.add_actuator(
-                cls["bellow"], name=name, trntype=mujoco.mjtTrn.mjTRN_TENDON, target=name,
-                gainprm=[area * PA_PER_BAR] + [0.0] * 9,
+                spec.find_default(f"seg{s + 1}_bellow"), name=name, trntype=mujoco.mjtTrn.mjTRN_TENDON, target=name,
+                gainprm=[g**2 * seg.area[i] * PA_PER_BAR] + [0.0] * 9,
             )
-    if potentiometers:
-        for s in range(N_SEGMENTS):
-            for i in range(BELLOWS_PER_SEGMENT):
-                t = spec.add_tendon(pot_cls, name=pot_name(s, i))
-                for ss in range(s + 1):
-                    for j in range(n + 1):
-                        t.wrap_site(f"{bellow_name(ss, i)}_{j}")
-        for name in POT_NAMES:
-            spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_TENDONPOS, objtype=mujoco.mjtObj.mjOBJ_TENDON, objname=name)
+            if config.has("hysteresis"):
+                _add_folds(spec, config, name, coefs, fold_cls)
+            if visual:
+                shape = spec.add_tendon(spec.find_default(f"seg{s + 1}_bellow"), name=f"{name}_shape")
+                shape.stiffness = [0.0, 0.0, 0.0]
+                shape.damping = [0.0, 0.0, 0.0]
+                for j in range(n + 1):
+                    shape.wrap_site(f"{name}_{j}")
+    for k in range(N_SEGMENTS):
+        for i in range(BELLOWS_PER_SEGMENT):
+            t = spec.add_tendon(pot_cls, name=pot_name(k, i))
+            for site in cable_sites(k, i, n):
+                t.wrap_site(site)
+    for name in POT_NAMES:
+        spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_TENDONPOS, objtype=mujoco.mjtObj.mjOBJ_TENDON, objname=name)
     for name in BELLOW_NAMES:
         spec.add_sensor(name=f"{name}_length", type=mujoco.mjtSensor.mjSENS_TENDONPOS, objtype=mujoco.mjtObj.mjOBJ_TENDON, objname=name)
     spec.add_sensor(name="palm_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=mujoco.mjtObj.mjOBJ_SITE, objname="palm")
 
-    qpos, pressure = home_state(config, geometry)
-    spec.add_key(name="home", qpos=qpos.tolist(), act=pressure.tolist(), ctrl=pressure.tolist())
+    if home:
+        qpos, pressure = solve_home(spec, config, geometry)
+        _set_fold_references(spec, qpos)
+        spec.add_key(name="home", qpos=qpos.tolist(), ctrl=pressure.tolist())
     return spec
+
+
+def _add_walls(spec: mujoco.MjSpec, config: ModelConfig, geometry: BHAGeometry, s: int, lay: SegmentLayout,
+               scale: NDArray[np.float64], weights: NDArray[np.float64], cls: mujoco.MjsDefault) -> None:
+    """Each bellow's wall in each link: a linear spring on the link's bellow length (a fixed tendon).
+
+    Link j of bellow i has stiffness scale_i * weights_j (series over the links: the whole wall's
+    stiffness, less the creep element's share) and rest length rest_i / n, i.e. its spring length is
+    that minus the link's chord at q = 0. The walls carry the segment's stretch and bending, and the
+    rest shape of worn bellows.
+    """
+    seg = config.params.segments[s]
+    jac = link_length_jacobians(lay, geometry)  # (n, 3 bellows, 3 joints)
+    chord = np.hypot(lay.height / lay.n, np.diff(lay.force_radius))  # (n,) the line of force at q = 0, per link
+    for i in range(BELLOWS_PER_SEGMENT):
+        for j in range(lay.n):
+            k = float(scale[i] * weights[j])
+            t = spec.add_tendon(cls, name=f"{bellow_name(s, i)}_wall{j + 1}")  # joint wraps: a fixed tendon
+            for joint, coef in zip(("z", "x", "y"), jac[j, i]):
+                t.wrap_joint(f"seg{s + 1}_d{j + 1}_{joint}", float(coef))
+            rest = config.scale * seg.rest_length[i] / lay.n - chord[j]
+            t.springlength = [rest, rest]
+            t.stiffness = [k, 0.0, 0.0]
+            t.damping = [seg.damping_tau * k, 0.0, 0.0]
+
+
+def line_of_force_length(lay: SegmentLayout) -> float:
+    """Length of a bellow's line of force with all joints at 0 (the chords between its plate sites) [m]."""
+    return float(np.hypot(lay.height / lay.n, np.diff(lay.force_radius)).sum())
+
+
+def bellow_coefficients(config: ModelConfig, geometry: BHAGeometry, lay: SegmentLayout, s: int) -> list[list[tuple[str, float]]]:
+    """(joint, coefficient) pairs of each bellow's length linearised per link (and over the creep element).
+
+    Twist and shear do not change a bellow's length to first order.
+    """
+    jac = link_length_jacobians(lay, geometry)  # (n, 3 bellows, (slide, hinge x, hinge y))
+    mid = link_length_jacobians(_mid_link(lay), geometry)[0]  # the creep element, at the mean radius
+    out = []
+    for i in range(BELLOWS_PER_SEGMENT):
+        coefs: list[tuple[str, float]] = []
+        if config.has("creep"):
+            coefs += [(f"seg{s + 1}_creep_{a}", float(c)) for a, c in zip("zxy", mid[i])]
+        for j in range(lay.n):
+            coefs += [(f"seg{s + 1}_d{j + 1}_{a}", float(c)) for a, c in zip("zxy", jac[j, i])]
+        out.append(coefs)
+    return out
+
+
+def _mid_link(lay: SegmentLayout) -> SegmentLayout:
+    """A one-link layout at the segment's mean line-of-force radius (where the creep element pivots)."""
+    return replace(lay, n=1, link_force_radius=lay.link_force_radius.mean(keepdims=True), link_diameter=lay.link_diameter.mean(keepdims=True))
+
+
+def _add_folds(spec: mujoco.MjSpec, config: ModelConfig, bellow: str, coefs: list[tuple[str, float]], cls: mujoco.MjsDefault) -> None:
+    """The fold hysteresis of one bellow: elasto-plastic springs (``springyield``) on its linearised length."""
+    g = config.scale
+    for k, (fy, kk) in enumerate(zip(config.params.hysteresis.yield_force, config.params.hysteresis.stiffness)):
+        t = spec.add_tendon(cls, name=f"{bellow}_fold{k + 1}")  # joint wraps: a fixed tendon
+        for joint, coef in coefs:
+            t.wrap_joint(joint, coef)
+        stiff = config.stiffness_scale * kk * g
+        t.stiffness = [stiff, 0.0, 0.0]
+        t.springyield = (fy * g**2) / stiff  # displacement at which the element yields [m]
+
+
+def _set_fold_references(spec: mujoco.MjSpec, qpos: NDArray[np.float64]) -> None:
+    """Zero fold force at the home posture: each element's spring length = its tendon length at home."""
+    folds = [t for t in spec.tendons if "_fold" in t.name]
+    if not folds:
+        return
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    mujoco.mj_kinematics(model, data)
+    mujoco.mj_tendon(model, data)
+    for t in folds:
+        length = float(data.ten_length[model.tendon(t.name).id])
+        t.springlength = [length, length]
+
+
+def cable_sites(cable: int, bellow: int, n: int) -> list[str]:
+    """Eyelet sites of potentiometer cable ``cable`` (0-based: to the top of segment cable + 1) on line
+    ``bellow``, base to top: every plate of segments 1..cable + 1 (n links each)."""
+    return [f"{pot_name(cable, bellow)}_s{s + 1}_{j}" for s in range(cable + 1) for j in range(n + 1)]
+
+
+class Potentiometers:
+    """The nine cable readings (sensors ``pot{k}_b{i}``, k-major) and their differencing ([paper] II-A).
+
+    ``measured(sensordata)`` = per-bellow lengths: length k = pot_k - pot_{k-1} - hop_k, where hop_k (constant)
+    removes the rigid radial hops between the eyelets of two segments on one plate. Arrays (..., nsensordata).
+    """
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        adr = np.array([model.sensor(name).adr[0] for name in POT_NAMES])
+        if not np.array_equal(adr, adr[0] + np.arange(N_BELLOWS)):
+            raise ValueError("model: the nine potentiometer sensors must be contiguous")
+        self.slice = slice(int(adr[0]), int(adr[0]) + N_BELLOWS)
+        n = sum(model.body(b).name.startswith("seg1_disc") for b in range(model.nbody))
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        hop = np.zeros(N_BELLOWS)
+        for c, name in enumerate(POT_NAMES):
+            ids = [model.site(s).id for s in cable_sites(*divmod(c, BELLOWS_PER_SEGMENT), n)]
+            for a, b in zip(ids[:-1], ids[1:]):
+                if model.site_bodyid[a] == model.site_bodyid[b]:  # two eyelets on one plate
+                    hop[c] += float(np.linalg.norm(data.site_xpos[b] - data.site_xpos[a]))
+        self.hops = hop @ DIFFERENCE.T  # (9,) constant part of the differenced readings [m]
+
+    def readings(self, sensordata: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(..., 9) cable lengths [m]."""
+        return sensordata[..., self.slice].copy()
+
+    def measured(self, sensordata: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(..., 9) noise-free differenced per-bellow lengths [m]."""
+        return sensordata[..., self.slice] @ DIFFERENCE.T - self.hops
+
+
+def _difference_matrix() -> NDArray[np.float64]:
+    """(9, 9) D with q = D @ pots: length of segment k = pot_k - pot_{k-1} along each bellow line."""
+    d = np.eye(N_BELLOWS)
+    for k in range(1, N_SEGMENTS):
+        for i in range(BELLOWS_PER_SEGMENT):
+            d[BELLOWS_PER_SEGMENT * k + i, BELLOWS_PER_SEGMENT * (k - 1) + i] = -1.0
+    return d
+
+
+DIFFERENCE = _difference_matrix()
+
+
+def solve_home(spec: mujoco.MjSpec, config: ModelConfig, geometry: BHAGeometry) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Static equilibrium whose differenced cable readings are q_home (9 x 0.225 m), gravity included.
+
+    Unknowns: the joint positions (nv) and the nine chamber pressures in [0, supply]; equations: zero net
+    generalized force (passive + actuator + gravity) and the nine readings. Chord Newton (the balance is
+    nearly linear: springs and pressures; gravity turns with the posture) on an active set: a pressure
+    that would leave [0, supply] is held at its bound and its reading dropped, so a parameter set that
+    cannot hold q_home (e.g. a calibration's trial point) gets the exact equilibrium nearest to it;
+    :func:`home_error` tells how far the readings are.
+
+    Returns:
+        qpos (nq,), pressure (9,) [bar].
+    """
+    model = spec.compile()
+    # The fold elements exert nothing at home by construction (_set_fold_references); here their
+    # references are not set yet, so they are left out of the balance.
+    for t in range(model.ntendon):
+        if "_fold" in model.tendon(t).name:
+            model.tendon_stiffness[t] = 0.0
+    data = mujoco.MjData(model)
+    target = geometry.scaled(config.scale).q_home
+    cables = Potentiometers(model)
+    nv = model.nv
+    force_scale = 1.0 / max(1e-9, float(np.abs(model.jnt_stiffness).max()))  # forces in units of the stiffest joint
+    supply = np.asarray(geometry.pressure_max_per_bellow)
+    x = np.concatenate([model.qpos_spring.copy(), 0.3 * supply])
+    free = np.ones(N_BELLOWS, dtype=bool)  # pressures solved for (the others held at a bound)
+
+    def residual(y: NDArray[np.float64]) -> NDArray[np.float64]:
+        x[:nv], x[nv:][free] = y[:nv], y[nv:]
+        data.qpos[:] = x[:nv]
+        data.qvel[:] = 0.0
+        data.ctrl[:] = x[nv:]
+        mujoco.mj_forward(model, data)
+        force = data.qfrc_passive + data.qfrc_actuator - data.qfrc_bias
+        reading = cables.measured(data.sensordata) - target
+        return np.concatenate([1e3 * force_scale * force, 1e3 * reading[free]])
+
+    for _ in range(N_BELLOWS + 1):  # at most one more bound per round
+        y = np.concatenate([x[:nv], x[nv:][free]])
+        jac = np.empty((len(y), len(y)))
+        for c in range(len(y)):
+            dy = np.zeros_like(y)
+            dy[c] = 1e-6
+            jac[:, c] = (residual(y + dy) - residual(y - dy)) / 2e-6
+        inv = np.linalg.pinv(jac)
+        r = residual(y)
+        for _ in range(30):
+            if np.abs(r).max() < 1e-10:
+                break
+            y = y - inv @ r
+            r = residual(y)
+        p = x[nv:]
+        out = free & ((p < 0.0) | (p > supply))
+        if not out.any():
+            break
+        x[nv:] = np.clip(p, 0.0, supply)
+        free &= ~out
+    if np.abs(r).max() > 1e-6:
+        raise RuntimeError(f"solve_home: no static equilibrium near q_home (residual {np.abs(r).max():.2e})")
+    return x[:nv].copy(), x[nv:].copy()
+
+
+def home_error(model: mujoco.MjModel, geometry: BHAGeometry = BHAGeometry(), scale: float = 1.0) -> float:
+    """Largest |reading - q_home| [m] at the model's ``home`` keyframe (0 when q_home is holdable)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("home").id)
+    mujoco.mj_forward(model, data)
+    return float(np.abs(Potentiometers(model).measured(data.sensordata) - geometry.scaled(scale).q_home).max())
 
 
 # Source comments inserted before the first line that starts with the key (menagerie style). MjSpec has
 # no comment nodes, so they are added to the text spec.to_xml() produced; the model itself is untouched.
 _XML_COMMENTS = {
-    "<option": "20 ms step, implicitfast + PGS: speed/stability measured in models/README.md",
-    '<default class="bellow">': "bellow actuators: ctrl = commanded, act = chamber pressure [bar], lag tau = 0.15 s [assume]",
-    '<default class="seg1_bellow">': "soft end stops (dead-band spring), dry friction, damping; seg 1-2 derived from seg 3 [calib]",
-    '<default class="seg3_bellow">': "seg 3 stops/stiffness: Table I fit, python -m bha_twin.calibrate; p_max 1.2 bar [paper II-C]",
-    '<default class="pot">': "cable potentiometers base -> top of segment k [paper II-A]",
-    '<default class="seg1_bend">': "elastic structure per link (k_axial, k_bend of twin_params.SegmentParams), Rayleigh damping",
-    '<default class="seg1_creep_bend">': "creep element: 15 % of the compliance, tau 3 s (series spring-damper) [assume]",
-    '<body name="base"': "bellow radii 0.100/0.093/0.079 m, azimuths 180/300/60 deg [cc]; masses sum to 1.8 kg [paper II]",
-    '<body name="wrist"': "rigid wrist + gripper; palm site at effector_offset along the axis [paper II-A, Fig. 3]",
-    "<tendon>": "bellows seg{s}_b{i} (sites on every plate) and potentiometer lines pot{k}_b{i}",
-    "<keyframe>": "home: analytic static equilibrium at q_home = 0.225 m (model_builder.home_state)",
+    "<option": "20 ms step, implicitfast: rests under constant pressure, dynamics within 0.4 mm of a 5 ms step (models/README.md)",
+    '<default class="bellow">': "chambers: ctrl = chamber gauge pressure [bar] from the plant's valve/chamber model (bha_twin.pneumatics)",
+    '<default class="seg1_bellow">': "progressive end stops (cubic, no kink), fold damping; seg 1-2 derived from seg 3 [calib]",
+    '<default class="seg3_bellow">': "seg 3: Table I fit, python -m bha_twin.calibrate (models/calibration.json); supply 1.2 bar [paper II-C]",
+    '<default class="pot">': "Bowden-cable potentiometers base -> top of segment k, outside the bellows [paper II-A]",
+    '<body name="base"': "lines of force taper 3 deg [festo]; cables at the CC radii 0.100/0.093/0.079 m mid-segment; 1.8 kg [paper II]",
+    '<body name="wrist"': "wrist + gripper: the tip load; palm site at effector_offset along the axis [paper II-A, Fig. 3]",
+    "<tendon>": "chambers seg{s}_b{i}, walls _wall{j}, folds _fold{k} (springyield), shapes _shape (visual), cables pot{k}_b{i}",
+    "<keyframe>": "home: static equilibrium whose cable readings are q_home = 0.225 m (model_builder.solve_home)",
 }
 
 
@@ -375,10 +592,9 @@ def _to_xml(spec: mujoco.MjSpec) -> str:
         "<!-- Festo Bionic Handling Assistant (BHA) main trunk, MuJoCo twin. GENERATED by\n"
         "     `python -m bha_twin.model_builder` from bha_twin/model_builder.py + bha_twin/twin_params.py;\n"
         "     do not edit by hand. Every number's source: models/README.md and twin_params.py.\n"
-        "     Units: SI; actuator ctrl/act = pressure [bar] (gain = effective area [m^2] * 1e5 Pa/bar).\n"
-        "     Pressure limits 0.9/1.0/1.2 bar [paper Sec. II-C]; bellow radii 0.100/0.093/0.079 m [CC model];\n"
-        "     mass ca. 1.8 kg [paper Sec. II]; segment 3 stiffness/areas/stops calibrated to Table I\n"
-        "     (python -m bha_twin.calibrate). -->\n"
+        "     Units: SI; actuator ctrl = chamber gauge pressure [bar] (gain = effective area [m^2] * 1e5 Pa/bar).\n"
+        "     Supply pressures 0.9/1.0/1.2 bar [paper Sec. II-C]; mass ca. 1.8 kg [paper Sec. II];\n"
+        "     segment 3 calibrated to Table I (python -m bha_twin.calibrate). -->\n"
     )
     lines = spec.to_xml().splitlines()
     out = [lines[0], header.rstrip("\n")]

@@ -178,6 +178,19 @@ class OffscreenRenderer:
         self.close()
 
 
+def in_view(model: "mujoco.MjModel", data: "mujoco.MjData", camera: str, points: ArrayLike, aspect: float = 1.0, margin: float = 0.0) -> NDArray[np.bool_]:
+    """Whether world points (k, 3) [m] lie inside a camera's view (pinhole, vertical ``fovy``, width/height
+    ``aspect``), ``margin`` [0, 1) of the half-extent kept free at the borders. Needs ``mj_kinematics``/``mj_camlight``."""
+    cam = model.camera(camera).id
+    pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    v = (pts - data.cam_xpos[cam]) @ data.cam_xmat[cam].reshape(3, 3)  # camera frame: x right, y up, -z forward
+    depth = -v[:, 2]
+    half = np.tan(np.radians(model.cam_fovy[cam]) / 2.0) * (1.0 - margin)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ok = (depth > 0) & (np.abs(v[:, 0] / depth) < half * aspect) & (np.abs(v[:, 1] / depth) < half)
+    return ok
+
+
 def write_video(path: str | Path, frames: Sequence[ArrayLike] | Iterable[ArrayLike], fps: float = 20.0) -> Path:
     """Write RGB frames (H, W, 3) uint8 to an mp4 with imageio-ffmpeg's bundled ffmpeg (no system ffmpeg).
 

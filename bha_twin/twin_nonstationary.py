@@ -36,8 +36,8 @@ Growth (Sec. V-C, ``condition.gamma``)
 Viscoelastic drift (Sec. II-C, Table I "after"; :class:`CreepParams`, off by default)
     Every bellow accumulates its use, the exposure E_i = integral of p_i / p_max_i dt [s]. The polyamide
     takes a permanent set s_i = A_i (1 - exp(-E_i / tau_E)) with seeded per-bellow amplitudes A_i: the
-    extension stop moves out by s_i and the rest length by ``rest_share`` s_i (through the joint spring
-    references of the segment). Table I measured on the inner twin then moves by 2.5-7 mm in several
+    extension stop moves out by s_i and the rest length by ``rest_share`` s_i (the spring
+    lengths of the bellow's walls). Table I measured on the inner twin then moves by 2.5-7 mm in several
     entries after a 90 000-sample run (``experiments.nonstationary.table1_drift``).
 """
 
@@ -52,7 +52,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from bha_twin.geometry import BELLOWS_PER_SEGMENT, N_BELLOWS, N_SEGMENTS, BHAGeometry
-from bha_twin.model_builder import BELLOW_NAMES, length_jacobian
+from bha_twin.model_builder import BELLOW_NAMES
 from bha_twin.nonstationary import IDENTITY, PlantCondition
 from bha_twin.twin import NoiseParams, TwinPlant, TwinState
 from bha_twin.twin_params import ModelConfig
@@ -236,39 +236,27 @@ class NonstationaryTwin:
     def _remember_base(self) -> None:
         m = self.plant.model
         self._base_ls = m.tendon_lengthspring.copy()
-        self._base_spring = m.qpos_spring.copy()
         self._tid = np.array([m.tendon(n).id for n in BELLOW_NAMES])
-        cfg = self.plant.config
-        geo = self.geometry.scaled(cfg.scale)
-        # joint springref addresses (x, y, z) and compliance shares per segment (model_builder layout)
-        self._rest_map: list[tuple[NDArray, list[tuple[NDArray, float]]]] = []
-        for s in range(N_SEGMENTS):
-            f, n = cfg.params.segments[s].creep_fraction, cfg.n_discs
-            jinv = np.linalg.inv(length_jacobian(geo.bellow_radius[s], self.geometry))
-            joints = [(f"seg{s + 1}_creep_", f)] + [(f"seg{s + 1}_d{k + 1}_", (1.0 - f) / n) for k in range(n)]
-            adr = [(np.array([m.joint(j + a).qposadr[0] for a in "xyz"]), share) for j, share in joints]
-            self._rest_map.append((jinv, adr))
+        # the walls of each bellow, link by link: their spring lengths carry its rest length (model_builder)
+        n = self.plant.config.n_discs
+        self._walls = np.array([[m.tendon(f"{b}_wall{j + 1}").id for j in range(n)] for b in BELLOW_NAMES])  # (9, n)
 
     def _apply_fields(self) -> None:
-        """Write stop dead bands and spring references from the condition and the creep state."""
+        """Write stop dead bands and the walls' rest lengths from the condition and the creep state."""
         m, g, cond = self.plant.model, self.base_config.scale * self.scale, self.condition
         ls = self._base_ls.copy()
         for b, (dlo, dhi) in self._shifts.items():
             k = (1.0 - cond.range_scale[b]) / self.shrink.calib_fraction
             ls[self._tid[b], 0] += g / self.base_config.scale * k * dlo
             ls[self._tid[b], 1] -= g / self.base_config.scale * k * dhi
-        spring = self._base_spring.copy()
         if self.creep.enabled:
             set_ = g * self._creep_amp * (1.0 - np.exp(-self.exposure / self.creep.exposure_tau))
             ls[self._tid, 1] += set_
-            for s, (jinv, adr) in enumerate(self._rest_map):
-                d_lab = jinv @ (self.creep.rest_share * set_[3 * s : 3 * s + 3])  # (dL, dalpha, dbeta)
-                for a, share in adr:
-                    spring[a] += share * np.array([d_lab[1], d_lab[2], d_lab[0]])
-        if np.any(ls[:, 0] >= ls[:, 1]):
+            # a share of the set lengthens the rest length, spread evenly over the bellow's links
+            ls[self._walls] += (self.creep.rest_share * set_ / self._walls.shape[1])[:, None, None]
+        if np.any(ls[self._tid, 0] >= ls[self._tid, 1]):
             raise ValueError("condition: the narrowed end stops cross (range_scale too small)")
         m.tendon_lengthspring[:] = ls
-        m.qpos_spring[:] = spring
 
     @property
     def permanent_set(self) -> NDArray[np.float64]:
@@ -302,7 +290,7 @@ class NonstationaryTwin:
             controller=self._ctrl_params,
         )
         mo, do, mn, dn = old.model, old.data, new.model, new.data
-        if mo.nq != mn.nq or mo.nv != mn.nv or mo.na != mn.na:
+        if mo.nq != mn.nq or mo.nv != mn.nv or mo.nplastic != mn.nplastic:
             raise RuntimeError("growth: the scaled model has a different structure")
         slide = mn.jnt_type == mujoco.mjtJoint.mjJNT_SLIDE
         qadr, dadr = mn.jnt_qposadr[slide], mn.jnt_dofadr[slide]
@@ -312,14 +300,18 @@ class NonstationaryTwin:
         dn.qvel[dadr] *= ratio
         dn.qacc_warmstart[:] = do.qacc_warmstart
         dn.qacc_warmstart[dadr] *= ratio
-        dn.act[:] = do.act
+        dn.plastic[:] = do.plastic * ratio  # the folds' spring references are lengths
         dn.ctrl[:] = do.ctrl
         dn.time = do.time
         mujoco.mj_forward(mn, dn)
         st = old.get_state()
         phys = np.empty(mujoco.mj_stateSize(mn, _INTEGRATION))
         mujoco.mj_getState(mn, dn, phys, _INTEGRATION)
-        new.set_state(TwinState(phys, st.integral.copy(), st.q_filt * ratio, copy.deepcopy(st.rng_state), st.q_star * ratio, dn.sensordata.copy()))
+        volume = new.pneumatics.volume(dn.sensordata[new._len_slice] + new._line_zero)
+        new.set_state(replace(
+            st, physics=phys, q_filt=st.q_filt * ratio, last_e=st.last_e * ratio, chamber_volume=volume,
+            q_star=st.q_star * ratio, sensordata=dn.sensordata.copy(),
+        ))
         self.plant = new
         self.scale = scale
         self._remember_base()

@@ -45,21 +45,18 @@ def measure_segment(
     """Table I of one segment (0-based).
 
     Returns:
-        pressure (k, 3) [bar] and noise-free lengths (k, 3) [m] of the segment's bellows after ``hold_s``.
+        pressure (k, 3) [bar] and noise-free lengths (k, 3) [m] (the differenced cable readings, as the robot's
+        Table I was measured) of the segment's bellows after ``hold_s``.
     """
     geo: BHAGeometry = plant.geometry
     state = relaxed if relaxed is not None else relaxed_state(plant)
-    pmax = geo.pressure_max[segment]
-    pressures = combos * pmax
-    lengths = np.empty_like(pressures)
+    plant.set_state(state)
+    pressures = np.asarray(combos, dtype=np.float64) * geo.pressure_max[segment]
+    full = np.zeros((len(pressures), 9))
     sl = slice(BELLOWS_PER_SEGMENT * segment, BELLOWS_PER_SEGMENT * (segment + 1))
-    for k, p in enumerate(pressures):
-        plant.set_state(state)
-        full = np.zeros(9)
-        full[sl] = p
-        plant.hold_pressure(full, hold_s)
-        lengths[k] = plant.true_lengths[sl]
-    return pressures, lengths
+    full[:, sl] = pressures
+    lengths, _, _ = plant.hold_many(full, hold_s)  # every combination from the relaxed state, in parallel
+    return pressures, lengths[:, sl]
 
 
 def measure_table1(plant: TwinPlant | None = None, hold_s: float = 20.0) -> dict:

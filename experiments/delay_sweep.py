@@ -1,19 +1,20 @@
-"""Learner testing under realistic delays (issue #5 item 4): sample rate x actuator lag on the twin.
+"""Learner testing under realistic delays (issue #5 item 4): sample rate x valve speed on the twin.
 
 Each setting is one goal-babbling run (``experiments.babble.run_trial``, Table II learner, same seed and
 grid for all) on a TwinPlant with
 
 * sample rate r: the learner's sample period 1/r (the paper's robot: 5 Hz, Sec. IV-A). A lower rate gives
   the length controller more time per sample, so the observed q_t, x_t are closer to equilibrium;
-* actuator lag tau: the chamber-pressure time constant of the twin (``TwinParams.pressure_tau``,
-  first-order valve + hose filling, default 0.15 s), set through a ``ModelConfig`` variant.
+* valve slowdown k: the sonic conductance of every valve divided by k (``PneumaticParams.conductance``,
+  bha_twin.pneumatics), so the chambers fill and vent k times slower (k = 1: the twin; its 10-90 %
+  rise is 0.3-0.7 s, `bha validate pneumatics`), set through a ``ModelConfig`` variant.
 
 Learning speed is measured per *sample* (the budget the learner spends) and, in the plot, also per
 *simulated second* of robot time. Settings run in parallel processes (``experiments.parallel``), each
 with its own results subfolder, checkpoints and ``--resume``.
 
 Output folder: config.json, sweep.json (all curves and finals), table.md, final_vs_rate.png,
-curves.png, and ``rate<r>_lag<tau>/`` per setting (the babble trial files).
+curves.png, and ``rate<r>hz_valve<k>x/`` per setting (the babble trial files).
 """
 
 from __future__ import annotations
@@ -32,12 +33,13 @@ from experiments.babble import TrialConfig, TrialResult, default_grid, plant_fac
 class DelaySweepConfig:
     """The sweep grid and the trial protocol of every setting."""
 
-    rates_hz: tuple[float, ...] = (1.0, 2.0, 5.0, 10.0)  # [Hz] learner sample rates; 5 Hz = paper, Sec. IV-A
-    lags_s: tuple[float, ...] = (0.15, 0.6, 1.5)  # [s] chamber-pressure time constant; 0.15 s = twin default
+    # [Hz] learner sample rates, each period a multiple of the twin's 40 ms controller tick; 5 Hz = paper, Sec. IV-A
+    rates_hz: tuple[float, ...] = (1.25, 2.5, 5.0, 12.5)
+    valve_slowdowns: tuple[float, ...] = (1.0, 4.0, 10.0)  # valve slowdown factors k (conductance / k); 1 = the twin
     samples: int = 10_000  # babbling samples per setting (the paper's full budget is 90 000)
     eval_every: int = 2_000  # evaluation interval [samples]
     settle_s: float = 20.0  # [s] hold time of each evaluation target, Sec. IV-A
-    seed: int = 0  # trial seed (the same for every setting: differences come from rate and lag only)
+    seed: int = 0  # trial seed (the same for every setting: differences come from rate and valves only)
     trials: int = 1  # trials per setting (seeds seed .. seed + trials - 1)
     grid_samples: int = 100_000  # commands used to derive the target grid (on the CC plant)
     heldout: int = 0  # held-out targets per trial (0 = none)
@@ -45,7 +47,7 @@ class DelaySweepConfig:
     trial: TrialConfig = field(default_factory=lambda: TrialConfig(plant="twin", feedback=False))
 
     def __post_init__(self) -> None:
-        for name in ("rates_hz", "lags_s"):
+        for name in ("rates_hz", "valve_slowdowns"):
             vals = getattr(self, name)
             if not vals or not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in vals):
                 raise ValueError(f"{name}: need a non-empty tuple of finite values > 0, got {vals!r}")
@@ -59,7 +61,7 @@ class DelaySweepConfig:
             raise ValueError(f"heldout: need an integer >= 0, got {self.heldout!r}")
 
     def trial_config(self, rate_hz: float) -> TrialConfig:
-        """The babble trial of one setting (the lag lives in the plant factory)."""
+        """The babble trial of one setting (the valve speed lives in the plant factory)."""
         return replace(
             self.trial, plant="twin", samples=self.samples, eval_every=self.eval_every, settle_s=self.settle_s,
             seed=self.seed, trials=1, grid_samples=self.grid_samples, heldout=self.heldout, sample_rate_hz=float(rate_hz),
@@ -71,27 +73,29 @@ class DelaySweepConfig:
 
 
 def quick_config(**overrides: Any) -> DelaySweepConfig:
-    """Tiny sweep for tests: 2 rates x 2 lags, 60 samples, 0.4 s evaluation holds, small grid derivation."""
-    base = dict(rates_hz=(2.0, 10.0), lags_s=(0.15, 1.5), samples=60, eval_every=30, settle_s=0.4, grid_samples=20_000)
+    """Tiny sweep for tests: 2 rates x 2 valve speeds, 60 samples, 0.4 s evaluation holds, small grid derivation."""
+    base = dict(rates_hz=(2.5, 12.5), valve_slowdowns=(1.0, 10.0), samples=60, eval_every=30, settle_s=0.4, grid_samples=20_000)
     base.update(overrides)
     return DelaySweepConfig(**base)
 
 
-def setting_name(rate_hz: float, lag_s: float) -> str:
-    return f"rate{rate_hz:g}hz_lag{lag_s:g}s"
+def setting_name(rate_hz: float, valve_slowdown: float) -> str:
+    return f"rate{rate_hz:g}hz_valve{valve_slowdown:g}x"
 
 
-def _setting_factory(trial: TrialConfig, lag_s: float):
+def _setting_factory(trial: TrialConfig, valve_slowdown: float):
     from bha_twin.twin_params import ModelConfig, default_params
 
-    model = ModelConfig(params=replace(default_params(), pressure_tau=float(lag_s)))
+    params = default_params()
+    valves = replace(params.pneumatics, conductance=params.pneumatics.conductance / float(valve_slowdown))
+    model = ModelConfig(params=replace(params, pneumatics=valves))
     return plant_factory_for(trial, config=model)
 
 
 @dataclass
 class SettingResult:
     rate_hz: float
-    lag_s: float
+    valve_slowdown: float
     trials: list[TrialResult]
 
     def summary(self) -> dict[str, Any]:
@@ -102,7 +106,7 @@ class SettingResult:
         first_below = _samples_to_reach(samples, mean.mean(axis=0), 0.05)
         return {
             "rate_hz": self.rate_hz,
-            "lag_s": self.lag_s,
+            "valve_slowdown": self.valve_slowdown,
             "samples": samples,
             "robot_time_s": [s * period for s in samples],
             "mean_m": mean.mean(axis=0).tolist(),
@@ -132,7 +136,7 @@ def run_delay_sweep(
     resume: bool = False,
     bar: bool = False,
 ) -> list[dict[str, Any]]:
-    """Run every (rate, lag, trial) in parallel; write the results folder if ``out``; return the summaries.
+    """Run every (rate, valve speed, trial) in parallel; write the results folder if ``out``; return the summaries.
 
     ``resume`` continues an interrupted sweep in ``out`` (finished settings are loaded, unfinished ones
     continue from their last checkpoint).
@@ -158,19 +162,19 @@ def run_delay_sweep(
             grid = GridSpec.from_dict(json.loads(grid_file.read_text()))
     if grid is None:
         grid = default_grid(base, plant_factory_for(base))
-    settings = [(r, lag) for r in config.rates_hz for lag in config.lags_s]
+    settings = [(r, k_v) for r in config.rates_hz for k_v in config.valve_slowdowns]
     tasks = []
-    for k, (r, lag) in enumerate(settings):
+    for k, (r, k_v) in enumerate(settings):
         trial = config.trial_config(r)
-        sub = None if out is None else Path(out) / setting_name(r, lag)
+        sub = None if out is None else Path(out) / setting_name(r, k_v)
         for i in range(config.trials):
-            tasks.append((trial, _setting_factory(trial, lag), i, grid, sub, None, resume, bar))
+            tasks.append((trial, _setting_factory(trial, k_v), i, grid, sub, None, resume, bar))
     if out is not None:
         out = Path(out)
         atomic_write_json(out / "config.json", to_jsonable(config))
         atomic_write_json(out / "grid.json", grid.to_dict())
     flat = run_parallel(run_trial, tasks, workers=workers)
-    results = [SettingResult(r, lag, flat[k * config.trials : (k + 1) * config.trials]) for k, (r, lag) in enumerate(settings)]
+    results = [SettingResult(r, k_v, flat[k * config.trials : (k + 1) * config.trials]) for k, (r, k_v) in enumerate(settings)]
     rows = [s.summary() for s in results]
     if out is not None:
         atomic_write_json(out / "sweep.json", {"config": to_jsonable(config), "settings": rows})
@@ -183,10 +187,10 @@ def sweep_table(rows: list[dict[str, Any]]) -> str:
     """Markdown table: one row per setting."""
     from experiments.results import markdown_table
 
-    header = ["rate [Hz]", "lag tau [s]", "samples", "robot time [min]", "final mean E^X [cm]", "final median [cm]",
+    header = ["rate [Hz]", "valve slowdown", "samples", "robot time [min]", "final mean E^X [cm]", "final median [cm]",
               "samples to mean <= 5 cm", "saturated [%]", "prototypes"]
     body = [
-        [f"{r['rate_hz']:g}", f"{r['lag_s']:g}", r["samples"][-1], f"{r['robot_time_s'][-1] / 60:.1f}",
+        [f"{r['rate_hz']:g}", f"{r['valve_slowdown']:g}", r["samples"][-1], f"{r['robot_time_s'][-1] / 60:.1f}",
          f"{r['final_mean_m'] * 100:.2f}", f"{r['final_median_m'] * 100:.2f}",
          "-" if r["samples_to_5cm"] is None else r["samples_to_5cm"], f"{r['saturated_fraction'] * 100:.1f}", r["prototypes"]]
         for r in rows
@@ -195,17 +199,17 @@ def sweep_table(rows: list[dict[str, Any]]) -> str:
 
 
 def plot_sweep(rows: list[dict[str, Any]], out: Path) -> None:
-    """final_vs_rate.png (final mean E^X vs rate, one line per lag) and curves.png (per setting)."""
+    """final_vs_rate.png (final mean E^X vs rate, one line per valve speed) and curves.png (per setting)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    lags = sorted({r["lag_s"] for r in rows})
+    slowdowns = sorted({r["valve_slowdown"] for r in rows})
     fig, ax = plt.subplots(figsize=(5.5, 4))
-    for lag in lags:
-        rr = sorted((r for r in rows if r["lag_s"] == lag), key=lambda r: r["rate_hz"])
-        ax.plot([r["rate_hz"] for r in rr], [r["final_mean_m"] * 100 for r in rr], "-o", label=f"lag tau = {lag:g} s")
+    for k_v in slowdowns:
+        rr = sorted((r for r in rows if r["valve_slowdown"] == k_v), key=lambda r: r["rate_hz"])
+        ax.plot([r["rate_hz"] for r in rr], [r["final_mean_m"] * 100 for r in rr], "-o", label=f"valves {k_v:g}x slower")
     ax.set_xscale("log")
     ax.set_xlabel("sample rate [Hz]")
     ax.set_ylabel(f"final mean $E^X$ [cm] after {rows[0]['samples'][-1]} samples")
@@ -222,8 +226,8 @@ def plot_sweep(rows: list[dict[str, Any]], out: Path) -> None:
     styles = ["-", "--", ":", "-."]
     for r in rows:
         c = cmap(rates.index(r["rate_hz"]) / max(1, len(rates) - 1))
-        ls = styles[lags.index(r["lag_s"]) % len(styles)]
-        lab = f"{r['rate_hz']:g} Hz, tau {r['lag_s']:g} s"
+        ls = styles[slowdowns.index(r["valve_slowdown"]) % len(styles)]
+        lab = f"{r['rate_hz']:g} Hz, valves {r['valve_slowdown']:g}x"
         axes[0].plot(r["samples"], np.array(r["mean_m"]) * 100, ls, color=c, marker="o", ms=3, label=lab)
         axes[1].plot(np.array(r["robot_time_s"]) / 60, np.array(r["mean_m"]) * 100, ls, color=c, marker="o", ms=3, label=lab)
     axes[0].set_xlabel("samples t")

@@ -38,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bha_twin.rendering import REACHED_RGBA, TARGET_RGBA, TRAIL_RGBA, Marker, OffscreenRenderer, write_video
+from experiments.results import save_figure
 
 KINDS = ("babble", "grid", "feedback", "posture")
 
@@ -134,9 +135,6 @@ class SceneView:
         self.cameras = tuple(cameras)
         # coarser spheres/cylinders: marker-heavy frames render ~2x faster, the look barely changes
         self.model.vis.quality.numslices, self.model.vis.quality.numstacks = 12, 8
-        # frame the workspace (|x1|, |x2| <~ 0.5 m, x3 <~ 0.9 m) tighter than scene.xml's defaults
-        for name, fovy in (("side", 30.0), ("top", 26.0)):
-            self.model.cam_fovy[self.model.camera(name).id] = fovy
         self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, width * len(self.cameras))
         self.renderer = OffscreenRenderer(self.model, width, height, views=len(self.cameras))
         flags = self.renderer.scene.flags
@@ -498,22 +496,8 @@ def plot_grid_3d(targets: NDArray[np.float64], reached: NDArray[np.float64], pat
     ax.legend(fontsize=7)
     path = Path(path)
     if own:
-        _save_fig(fig, path)
+        save_figure(fig, path.parent, path.name)
     return path
-
-
-def _save_fig(fig, path: Path) -> None:  # noqa: ANN001
-    """Save a matplotlib figure atomically (temporary name, then rename)."""
-    import os
-
-    import matplotlib.pyplot as plt
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.tight_layout()
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
 
 
 # ---- CLI -----------------------------------------------------------------------------------------------

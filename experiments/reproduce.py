@@ -408,7 +408,8 @@ def plot_sec4(config: ReproduceConfig, run: RunFolder) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from experiments.render import _save_fig, plot_grid_3d
+    from experiments.render import plot_grid_3d
+    from experiments.results import save_figure
 
     plants = [p for p in config.plants if run.file(f"{p}_arrays.npz").is_file()]
     data = {p: dict(np.load(run.file(f"{p}_arrays.npz"), allow_pickle=False)) for p in plants}
@@ -436,7 +437,7 @@ def plot_sec4(config: ReproduceConfig, run: RunFolder) -> list[Path]:
         a.grid(True, which="both", alpha=0.3)
         a.legend(fontsize=7)
     paths.append(run.file("fig5_curves.png"))
-    _save_fig(fig, paths[-1])
+    save_figure(fig, paths[-1].parent, paths[-1].name)
 
     # Fig. 6: babbling samples (every record_every-th x_t), side and top view, first trial
     fig, ax = plt.subplots(len(data), 2, figsize=(10, 4.4 * len(data)), squeeze=False)
@@ -451,7 +452,7 @@ def plot_sec4(config: ReproduceConfig, run: RunFolder) -> list[Path]:
             a.set_title(f"Fig. 6, {p}: {name}, trial 0")
             a.legend(fontsize=7, markerscale=4)
     paths.append(run.file("fig6_samples.png"))
-    _save_fig(fig, paths[-1])
+    save_figure(fig, paths[-1].parent, paths[-1].name)
 
     # Fig. 7: histograms at t = 0, ~9000, final + 3-D grid; Fig. 9: with feedback
     for figname, use_fb in (("fig7_histograms", False), ("fig9_feedback", True)):
@@ -477,7 +478,7 @@ def plot_sec4(config: ReproduceConfig, run: RunFolder) -> list[Path]:
             if len(reached):
                 plot_grid_3d(d["targets"], reached, run.file(f"{figname}.png"), title=f"{p}: targets (red) vs reached (blue)" + (" with feedback" if use_fb else ""), ax=a3)
         paths.append(run.file(f"{figname}.png"))
-        _save_fig(fig, paths[-1])
+        save_figure(fig, paths[-1].parent, paths[-1].name)
     return paths
 
 

@@ -33,6 +33,31 @@ def to_jsonable(obj: Any) -> Any:
     return obj
 
 
+def save_figure(fig: Any, out: Path | None, name: str) -> str | None:
+    """Save a matplotlib figure as ``out/name`` atomically (temporary name, then rename) and close it.
+
+    Returns the path written, or None when ``out`` is None (the figure is only closed).
+    """
+    import os
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if out is None:
+        plt.close(fig)
+        return None
+    path = Path(out) / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    fig.tight_layout()
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+    return str(path)
+
+
 class RunFolder:
     """One run's folder.
 

@@ -1,6 +1,6 @@
-"""`bha sweep NAME`: parameter sweeps on the twin. ``delays``: sample rate x actuator lag (issue #5 item 4).
+"""`bha sweep NAME`: parameter sweeps on the twin. ``delays``: sample rate x valve speed (issue #5 item 4).
 
-    bha sweep delays                      # 4 rates x 3 lags, 10 000 samples each, in parallel
+    bha sweep delays                      # 4 rates x 3 valve speeds, 10 000 samples each, in parallel
     bha sweep delays --quick --json       # tiny version for tests
     bha sweep delays --resume --out DIR   # continue an interrupted sweep
 """
@@ -19,13 +19,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from experiments.delay_sweep import DelaySweepConfig
 
     d = DelaySweepConfig()
-    parser.add_argument("name", choices=SWEEPS, help="which sweep (delays: sample rate x chamber-pressure lag)")
-    parser.add_argument("--quick", action="store_true", help="tiny sweep for tests (2 rates x 2 lags, 60 samples)")
+    parser.add_argument("name", choices=SWEEPS, help="which sweep (delays: sample rate x valve speed)")
+    parser.add_argument("--quick", action="store_true", help="tiny sweep for tests (2 rates x 2 valve speeds, 60 samples)")
     parser.add_argument("--out", type=c.output_dir, default="results/sweep_delays", help="results folder")
     parser.add_argument("--json", action="store_true", help="print the per-setting summaries as JSON")
     parser.add_argument("--rates", type=c.positive_float, nargs="+", default=None, help=f"sample rates [Hz] (default {' '.join(f'{v:g}' for v in d.rates_hz)})")
-    parser.add_argument("--lags", type=c.positive_float, nargs="+", default=None,
-                        help=f"chamber-pressure time constants [s] (default {' '.join(f'{v:g}' for v in d.lags_s)}; twin default 0.15)")
+    parser.add_argument("--valve-slowdown", type=c.positive_float, nargs="+", default=None,
+                        help=f"valve slowdown factors: conductance / k, chambers k x slower (default {' '.join(f'{v:g}' for v in d.valve_slowdowns)}; 1 = the twin)")
     parser.add_argument("--samples", type=c.positive_int, default=None, help=f"babbling samples per setting (default {d.samples})")
     parser.add_argument("--eval-every", type=c.positive_int, default=None, help=f"evaluation interval (default {d.eval_every})")
     parser.add_argument("--trials", type=c.positive_int, default=None, help=f"trials per setting (default {d.trials})")
@@ -40,7 +40,7 @@ def _config(args: argparse.Namespace):  # noqa: ANN202 - DelaySweepConfig
     config = quick_config() if args.quick else DelaySweepConfig()
     overrides = {
         "rates_hz": tuple(args.rates) if args.rates else None,
-        "lags_s": tuple(args.lags) if args.lags else None,
+        "valve_slowdowns": tuple(args.valve_slowdown) if args.valve_slowdown else None,
         "samples": args.samples,
         "eval_every": args.eval_every,
         "trials": args.trials,

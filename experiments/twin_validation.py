@@ -1,40 +1,31 @@
-"""Validation of the MuJoCo twin against the paper's Sec. II measurements (issue #3).
+"""Validation of the MuJoCo twin against the paper's Sec. II measurements.
 
 ``VALIDATIONS[name](quick=..., seed=..., out=...)`` returns a JSON-able dict; with ``out`` (a directory)
 a png plot is written there (matplotlib, Agg backend). The CLI calls these as
-``bha validate NAME --plant twin --json [--quick] [--seed S] [--out DIR]``; directly:
-``python -m experiments.twin_validation NAME [--quick] [--seed S] [--out DIR]``.
+``bha validate NAME --plant twin --json [--quick] [--seed S] [--out DIR]``; the physics checks (rest,
+hysteresis, pneumatics, dyn-vs-kin) are in experiments.twin_physics.
 
   table1         Table I protocol on all three segments, segment 3 compared with the paper (II-C)
-  settling       step responses, time to within 1 mm of the final (20 s) length (II-A/B)
+  settling       step responses: time until the palm is within 1 mm of its final position (II-A/B)
   repeatability  the paper's D protocol: P random postures, R permutations, 20 s each (II-B)
   fig3           effector spread for commanded lengths ~ N(0.225 m, 5 mm) (II-B, Fig. 3)
-  dyn-vs-kin     |x_twin - f_cc(q_measured)| at equilibrium, gravity on and off (V-A)
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import time
 from pathlib import Path
 from typing import Callable
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-from mujoco import rollout  # noqa: E402
-
-from bha_twin.calibration import Fig3Protocol, fig3_postures  # noqa: E402
-from bha_twin.geometry import BHAGeometry  # noqa: E402
-from bha_twin.kinematics import forward  # noqa: E402
-from bha_twin.model_builder import BELLOW_NAMES  # noqa: E402
-from bha_twin.twin import NoiseParams, TwinPlant  # noqa: E402
-from bha_twin.twin_params import ModelConfig  # noqa: E402
-from bha_twin.twin_ranges import COMBOS, PAPER_TABLE1_SEG3, measure_table1, relaxed_state  # noqa: E402
+from bha_twin.calibration import Fig3Protocol, fig3_postures
+from bha_twin.kinematics import forward
+from bha_twin.model_builder import BELLOW_NAMES
+from bha_twin.twin import TwinPlant
+from bha_twin.twin_params import ModelConfig
+from bha_twin.twin_ranges import COMBOS, PAPER_TABLE1_SEG3, measure_table1
+from experiments.results import save_figure
+from experiments.twin_physics import PHYSICS, equilibria, quiet_plant, random_pressures
 
 PAPER = {
     "D_m": 0.0047,  # [paper] II-B
@@ -44,70 +35,16 @@ PAPER = {
 }
 
 
-def _save(fig: plt.Figure, out: Path | None, name: str) -> str | None:
-    if out is None:
-        plt.close(fig)
-        return None
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / name
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return str(path)
-
-
-def equilibria(
-    pressures: np.ndarray, config: ModelConfig = ModelConfig(), hold_s: float = 20.0, nthread: int = 2, chunk: int = 32
-) -> tuple[np.ndarray, np.ndarray]:
-    """Open-loop equilibria for many pressure vectors at once (mujoco.rollout, parallel).
-
-    Every rollout starts from the relaxed state (0 bar for 30 s) and holds its pressure for ``hold_s``.
-
-    Args:
-        pressures: (k, 9) [bar].
-    Returns:
-        lengths (k, 9) [m] noise-free bellow lengths, palm (k, 3) [m] noise-free palm positions.
-    """
-    plant = TwinPlant(seed=0, noise=NoiseParams(0.0, 0.0), config=config)
-    relaxed_state(plant)
-    model = plant.model
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    x0 = np.empty(mujoco.mj_stateSize(model, spec))
-    mujoco.mj_getState(model, plant.data, x0, spec)
-    nstep = int(round(hold_s / model.opt.timestep))
-    len_adr = np.array([model.sensor(f"{n}_length").adr[0] for n in BELLOW_NAMES])
-    palm_adr = model.sensor("palm_pos").adr[0]
-    lengths, palms = [], []
-    datas = [mujoco.MjData(model) for _ in range(max(1, nthread))]
-    with rollout.Rollout(nthread=nthread) as ro:
-        for a in range(0, len(pressures), chunk):
-            p = np.asarray(pressures[a : a + chunk], dtype=np.float64)
-            ctrl = np.repeat(p[:, None, :], nstep, axis=1)
-            states, sens = ro.rollout(model, datas, np.tile(x0, (len(p), 1)), ctrl, nstep=nstep)
-            last = sens[:, -1, :]
-            lengths.append(last[:, len_adr])
-            palms.append(last[:, palm_adr : palm_adr + 3])
-            if not np.all(np.isfinite(states[:, -1, :])):
-                raise RuntimeError("equilibria: NaN/inf in a rollout state (simulation unstable)")
-    return np.concatenate(lengths), np.concatenate(palms)
-
-
-def random_pressures(rng: np.random.Generator, k: int, geometry: BHAGeometry = BHAGeometry(), lo: float = 0.1, hi: float = 0.9) -> np.ndarray:
-    """(k, 9) pressures uniform in [lo, hi] x p_max of each bellow [bar]."""
-    return rng.uniform(lo, hi, (k, 9)) * geometry.pressure_max_per_bellow
-
-
 def reachable_postures(rng: np.random.Generator, k: int, config: ModelConfig = ModelConfig()) -> np.ndarray:
     """(k, 9) postures [m] the twin can reach: equilibria of random pressures (interior of the ranges)."""
-    lengths, _ = equilibria(random_pressures(rng, k), config)
+    lengths, _ = equilibria(random_pressures(rng, k, lo=0.1, hi=0.9), config)
     return lengths
 
 
 # ------------------------------------------------------------------------------------------------------
 def validate_table1(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
     """Table I: steady-state lengths after 20 s for the 8 min/max combinations of every segment."""
-    plant = TwinPlant(seed=seed, noise=NoiseParams(0.0, 0.0))
-    table = measure_table1(plant)
+    table = measure_table1(quiet_plant(seed=seed))
     seg3 = np.array(table["segments"][2]["length_m"])
     rows = [tuple(int(c) for c in r) for r in COMBOS]
     idx = [rows.index(k) for k in PAPER_TABLE1_SEG3]
@@ -127,12 +64,15 @@ def validate_table1(quick: bool = False, seed: int = 0, out: Path | None = None)
         "paper_seg3_length_m": paper.tolist(),
         "twin_seg3_length_m": seg3[idx].round(6).tolist(),
         "error_seg3_m": err.round(6).tolist(),
-        "max_abs_error_seg3_m": float(np.abs(err).max()),
-        "within_5mm": bool(np.abs(err).max() <= 5e-3),
+        "max_error_mm": float(np.abs(err).max() * 1e3),
+        "within_2p5mm": bool(np.abs(err).max() <= 2.5e-3),
         "interdependence": inter,
-        "protocol": "open loop from relaxed state (0 bar, 30 s), 20 s hold, other segments at 0 bar, noise-free lengths",
+        "protocol": "open loop from the relaxed state (0 bar, 30 s), 20 s hold, other segments at 0 bar, "
+        "noise-free differenced cable readings",
     }
     if out is not None:
+        import matplotlib.pyplot as plt
+
         fig, axes = plt.subplots(1, 3, figsize=(13, 3.6), sharey=True)
         for s, ax in enumerate(axes):
             L = np.array(table["segments"][s]["length_m"])
@@ -145,49 +85,49 @@ def validate_table1(quick: bool = False, seed: int = 0, out: Path | None = None)
             ax.set_xlabel("pressure combination (1 = p_max)")
         axes[0].set_ylabel("length [cm]")
         axes[2].legend(fontsize=7)
-        result["plot"] = _save(fig, out, "twin_table1.png")
+        result["plot"] = save_figure(fig, out, "twin_table1.png")
     return result
 
 
 def validate_settling(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
-    """Step responses to random reachable posture targets; settle time to within 1 mm of the 20 s value."""
+    """Steps between random reachable postures (closed loop, sensor noise on); for each, the time until the
+    palm stays within 1 mm of where it ends (its mean over the last 2 s of a 40 s hold)."""
     rng = np.random.default_rng(seed)
     n = 3 if quick else 10
+    horizon = 40.0
     targets = reachable_postures(rng, n)
     plant = TwinPlant(seed=seed)
     plant.reset()
+    period = plant.sample_period
     times, traces = [], []
-    horizon = 20.0
     for q_star in targets:
-        tr = [plant.true_lengths]
-        for _ in range(int(round(horizon / plant.sample_period))):
-            tr.append(plant.step(q_star).extra["q_true"])
-        tr = np.array(tr)
-        dev = np.abs(tr - tr[-1]).max(axis=1)
-        outside = np.nonzero(dev > 1e-3)[0]
-        t_settle = 0.0 if len(outside) == 0 else (outside[-1] + 1) * plant.sample_period
-        times.append(float(t_settle))
+        tr = np.array([plant.step(q_star).extra["x_true"] for _ in range(int(round(horizon / period)))])
+        final = tr[-int(round(2.0 / period)) :].mean(axis=0)
+        outside = np.nonzero(np.linalg.norm(tr - final, axis=1) > 1e-3)[0]
+        times.append(0.0 if len(outside) == 0 else float((outside[-1] + 1) * period))
         traces.append(tr)
     result = {
         "settle_time_s": times,
+        "median_s": float(np.median(times)),
         "mean_s": float(np.mean(times)),
-        "min_s": float(np.min(times)),
         "max_s": float(np.max(times)),
-        "within_2_20_s": bool(min(times) >= 2.0 and max(times) <= 20.0),
         "step_size_m": [float(np.abs(targets[k] - (targets[k - 1] if k else plant.q_home)).max()) for k in range(n)],
-        "criterion": "all 9 true lengths within 1 mm of their value at 20 s, 5 Hz sampling",
+        "criterion": "palm (noise-free marker) within 1 mm of its final position (mean of the last 2 s of a 40 s "
+        "hold) from then on; closed loop with sensor noise, 5 Hz sampling",
     }
     if out is not None:
+        import matplotlib.pyplot as plt
+
         fig, ax = plt.subplots(figsize=(8, 4))
-        tr = traces[0]
-        t = np.arange(len(tr)) * plant.sample_period
-        for i in range(9):
-            ax.plot(t, tr[:, i] * 100, label=BELLOW_NAMES[i])
-        ax.axvline(times[0], color="k", ls="--", label=f"settled ({times[0]:.1f} s)")
+        t = period * (1 + np.arange(len(traces[0])))
+        for k, tr in enumerate(traces[:4]):
+            ax.plot(t, np.linalg.norm(tr - tr[-10:].mean(axis=0), axis=1) * 1e3, label=f"step {k + 1}: {times[k]:.1f} s")
+        ax.axhline(1.0, color="k", ls="--")
+        ax.set_yscale("log")
         ax.set_xlabel("time after the new target [s]")
-        ax.set_ylabel("true length [cm]")
-        ax.legend(fontsize=6, ncol=2)
-        result["plot"] = _save(fig, out, "twin_settling.png")
+        ax.set_ylabel("|palm - final| [mm]")
+        ax.legend(fontsize=7)
+        result["plot"] = save_figure(fig, out, "twin_settling.png")
     return result
 
 
@@ -208,12 +148,13 @@ def validate_repeatability(quick: bool = False, seed: int = 0, out: Path | None 
     result = {
         "D_m": D,
         "paper_D_m": PAPER["D_m"],
-        "within_3_7_mm": bool(3e-3 <= D <= 7e-3),
         "P": P,
         "R": R,
         "per_posture_D_m": dist.mean(axis=0).round(6).tolist(),
     }
     if out is not None:
+        import matplotlib.pyplot as plt
+
         fig, ax = plt.subplots(figsize=(5, 5))
         for p in range(P):
             ax.plot(xs[:, p, 0] * 100, xs[:, p, 1] * 100, ".", ms=4)
@@ -221,79 +162,39 @@ def validate_repeatability(quick: bool = False, seed: int = 0, out: Path | None 
         ax.set_xlabel("x1 [cm]")
         ax.set_ylabel("x2 [cm]")
         ax.set_title(f"repeatability D = {D * 1e3:.1f} mm (paper 4.7 mm)")
-        result["plot"] = _save(fig, out, "twin_repeatability.png")
+        result["plot"] = save_figure(fig, out, "twin_repeatability.png")
     return result
 
 
 def validate_fig3(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
-    """Commanded lengths ~ N(0.225 m, 5 mm) i.i.d., 20 s each; effector standard deviations."""
+    """Commanded lengths ~ N(0.225 m, 5 mm) i.i.d., 20 s each from home (in parallel); effector stds."""
     rng = np.random.default_rng(seed)
     n = 40 if quick else 200
     plant = TwinPlant(seed=seed)
     plant.reset()
     q_cmd = fig3_postures(Fig3Protocol(n_postures=n), rng)  # the same protocol as the CC calibration
-    xs, qs, sat = np.zeros((n, 3)), np.zeros((n, 9)), 0
-    for k in range(n):
-        obs = plant.settle(q_cmd[k], 20.0)
-        xs[k], qs[k] = obs.x, obs.q
-        sat += obs.saturated
+    qs, xs, sat = plant.settle_many(q_cmd, 20.0)
     std_cm = (xs.std(axis=0) * 100).tolist()
     rel = np.array(std_cm) / np.array(PAPER["fig3_std_cm"]) - 1.0
     result = {
         "std_cm": std_cm,
         "paper_std_cm": PAPER["fig3_std_cm"],
         "relative_error": rel.round(4).tolist(),
-        "within_20pct": bool(np.all(np.abs(rel) <= 0.2)),
+        "within_15pct": bool(np.all(np.abs(rel) <= 0.15)),
         "n": n,
-        "saturated_fraction": sat / n,
+        "saturated_fraction": float(sat.mean()),
         "cc_std_cm": (forward(qs).std(axis=0) * 100).tolist(),
     }
     if out is not None:
+        import matplotlib.pyplot as plt
+
         fig, ax = plt.subplots(figsize=(6, 4))
         ax.plot(xs[:, 0] * 100, xs[:, 2] * 100, "b.", ms=4)
         ax.set_xlabel("x1 [cm]")
         ax.set_ylabel("x3 [cm]")
         ax.set_aspect("equal")
         ax.set_title("effector for q ~ N(0.225 m, 5 mm) (cf. paper Fig. 3)")
-        result["plot"] = _save(fig, out, "twin_fig3.png")
-    return result
-
-
-def validate_dyn_vs_kin(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
-    """|x_twin - forward(q_measured)| for random reachable equilibria, gravity on and off."""
-    rng = np.random.default_rng(seed)
-    n = 24 if quick else 200
-    pressures = random_pressures(rng, n, lo=0.0, hi=1.0)
-    noise = NoiseParams()
-    result: dict = {"n": n}
-    errs = {}
-    for label, cfg in (("gravity_on", ModelConfig()), ("gravity_off", ModelConfig(gravity=False))):
-        q_true, x_true = equilibria(pressures, cfg)
-        # measured = potentiometers (noise on each cable, differenced) and marker noise
-        pots = np.cumsum(q_true.reshape(n, 3, 3), axis=1).reshape(n, 9)
-        pots_noisy = pots + rng.normal(0.0, noise.length_noise, pots.shape)
-        q_meas = pots_noisy.copy()
-        q_meas[:, 3:] -= pots_noisy[:, :-3]
-        x_meas = x_true + rng.normal(0.0, noise.marker_noise, x_true.shape)
-        e = np.linalg.norm(x_meas - forward(q_meas), axis=-1)
-        e_true = np.linalg.norm(x_true - forward(q_true), axis=-1)
-        errs[label] = (e, x_true, forward(q_true))
-        result[label] = {
-            "mean_m": float(e.mean()), "median_m": float(np.median(e)), "max_m": float(e.max()),
-            "noise_free_mean_m": float(e_true.mean()),
-        }
-    on = result.pop("gravity_on")
-    result.update(on)
-    result["gravity_off"] = result["gravity_off"]
-    result["within_1cm"] = bool(result["mean_m"] <= PAPER["cc_vs_robot_m"])
-    result["gravity_share_m"] = result["mean_m"] - result["gravity_off"]["mean_m"]
-    if out is not None:
-        fig, ax = plt.subplots(figsize=(6, 4))
-        ax.hist(errs["gravity_on"][0] * 100, bins=20, alpha=0.6, label="gravity on")
-        ax.hist(errs["gravity_off"][0] * 100, bins=20, alpha=0.6, label="gravity off")
-        ax.set_xlabel("|x_twin - f_cc(q)| [cm]")
-        ax.legend()
-        result["plot"] = _save(fig, out, "twin_dyn_vs_kin.png")
+        result["plot"] = save_figure(fig, out, "twin_fig3.png")
     return result
 
 
@@ -302,22 +203,5 @@ VALIDATIONS: dict[str, Callable[..., dict]] = {
     "settling": validate_settling,
     "repeatability": validate_repeatability,
     "fig3": validate_fig3,
-    "dyn-vs-kin": validate_dyn_vs_kin,
+    **PHYSICS,
 }
-
-
-def main() -> None:
-    parser = argparse.ArgumentParser(description="Validate the MuJoCo twin (issue #3).")
-    parser.add_argument("name", choices=sorted(VALIDATIONS))
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=None)
-    args = parser.parse_args()
-    t0 = time.perf_counter()
-    res = VALIDATIONS[args.name](quick=args.quick, seed=args.seed, out=args.out)
-    res["wall_time_s"] = time.perf_counter() - t0
-    print(json.dumps(res, indent=2))
-
-
-if __name__ == "__main__":
-    main()

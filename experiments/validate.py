@@ -35,7 +35,7 @@ def cc_fig3(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict
         "std_cm": (100 * std).round(3).tolist(),
         "paper_std_cm": [round(100 * s, 6) for s in protocol.paper_std],
         "relative_error": rel.round(4).tolist(),
-        "within_20pct": bool(np.all(np.abs(rel) <= 0.2)),
+        "within_15pct": bool(np.all(np.abs(rel) <= 0.15)),
         "n": protocol.n_postures,
         "saturated_fraction": int(np.count_nonzero(~ActuationRanges.load().contains(q))) / len(q),
         "cc_std_cm": (100 * std).round(3).tolist(),  # the plant is the CC model itself

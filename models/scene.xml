@@ -28,9 +28,10 @@
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1" directional="true"/>
     <geom name="floor" size="0 0 0.05" type="plane" material="groundplane" pos="0 0 -0.02" contype="0" conaffinity="0"/>
-    <!-- side view along +x2 (the paper's Fig. 3/4a perspective) and a top view (Fig. 4b) -->
-    <camera name="side" pos="0 -2.4 0.6" xyaxes="1 0 0 0 0 1" fovy="35"/>
-    <camera name="top" pos="0 0 2.8" xyaxes="1 0 0 0 1 0" fovy="40"/>
+    <!-- side view along +x2 (the paper's Fig. 3/4a perspective) and a top view (Fig. 4b); both frame the
+         whole trunk in every posture of its workspace (|x1|, |x2| < 0.8 m, tested in tests/test_render.py) -->
+    <camera name="side" pos="0 -2.8 0.5" xyaxes="1 0 0 0 0 1" fovy="38"/>
+    <camera name="top" pos="0 0 3.0" xyaxes="1 0 0 0 1 0" fovy="36"/>
     <!-- markers moved by experiments (mocap): current target x* and the reached position x -->
     <body name="target" mocap="true" pos="0 0 0.9">
       <geom class="marker" name="target_marker" size="0.012" rgba="0.1 0.9 0.1 0.8"/>

@@ -134,9 +134,9 @@ def test_resume_loads_finished_trials_and_checks_the_config(tmp_path, cc_grid):
 def test_twin_trial_resumes_bit_exactly(tmp_path, cc_grid):
     """Interrupt a short twin trial after a checkpoint (an exception from the progress callback), resume."""
     cfg = TrialConfig(plant="twin", samples=240, eval_every=80, trials=1, heldout=0, feedback=False, settle_s=0.6,
-                      grid_samples=20_000, record_every=5, sample_rate_hz=10.0)
+                      grid_samples=20_000, record_every=5, sample_rate_hz=12.5)
     factory = plant_factory_for(cfg)
-    assert factory(0).sample_period == pytest.approx(0.1)
+    assert factory(0).sample_period == pytest.approx(0.08)
     full = run_trial(cfg, factory, 0, grid=cc_grid)
 
     class Stop(Exception):
@@ -183,9 +183,9 @@ def test_cli_rate_hz_reaches_the_plant(tmp_path, capsys):
     from experiments.cli import main
 
     rc = main(["babble", "--plant", "cc", "--quick", "--samples", "200", "--eval-every", "100", "--heldout", "0",
-               "--no-feedback", "--rate-hz", "2", "--out", str(tmp_path), "--json"])
+               "--no-feedback", "--rate-hz", "2.5", "--out", str(tmp_path), "--json"])
     assert rc == 0
     json.loads(capsys.readouterr().out)
     cfg = json.loads((tmp_path / "config.json").read_text())
-    assert cfg["sample_rate_hz"] == 2.0 and cfg["babbling"]["rate"] == 0.05  # --rate is still the learning rate
-    assert plant_factory_for(TrialConfig(sample_rate_hz=2.0))(0).sample_period == 0.5
+    assert cfg["sample_rate_hz"] == 2.5 and cfg["babbling"]["rate"] == 0.05  # --rate is still the learning rate
+    assert plant_factory_for(TrialConfig(sample_rate_hz=2.5))(0).sample_period == 0.4

@@ -1,4 +1,4 @@
-"""Delay sweep on the twin (issue #5 item 4): rate x lag reach the plant, outputs exist, CLI works."""
+"""Delay sweep on the twin (issue #5 item 4): rate x valve speed reach the plant, outputs exist, CLI works."""
 
 from __future__ import annotations
 
@@ -10,19 +10,20 @@ from experiments.delay_sweep import DelaySweepConfig, _setting_factory, quick_co
 
 
 def test_settings_reach_the_twin():
+    """The sample rate sets the plant's period, the slowdown the valves' conductance (slower chambers)."""
     cfg = quick_config()
-    plant = _setting_factory(cfg.trial_config(2.0), 1.5)(0)
-    assert plant.sample_period == pytest.approx(0.5)
-    assert plant.model.actuator_dynprm[:, 0] == pytest.approx([1.5] * plant.model.nu)
-    default = _setting_factory(cfg.trial_config(5.0), 0.15)(0)
-    assert default.sample_period == pytest.approx(0.2) and default.model.actuator_dynprm[0, 0] == pytest.approx(0.15)
+    plant = _setting_factory(cfg.trial_config(2.5), 4.0)(0)
+    assert plant.sample_period == pytest.approx(0.4)
+    default = _setting_factory(cfg.trial_config(5.0), 1.0)(0)
+    assert default.sample_period == pytest.approx(0.2)
+    assert plant.pneumatics.params.conductance == pytest.approx(default.pneumatics.params.conductance / 4.0)
 
 
 def test_bad_sweep_options():
     with pytest.raises(ValueError, match="rates_hz"):
         DelaySweepConfig(rates_hz=())
-    with pytest.raises(ValueError, match="lags_s"):
-        DelaySweepConfig(lags_s=(0.1, -1.0))
+    with pytest.raises(ValueError, match="valve_slowdowns"):
+        DelaySweepConfig(valve_slowdowns=(0.1, -1.0))
     with pytest.raises(ValueError, match="samples"):
         DelaySweepConfig(samples=0)
 
@@ -31,16 +32,16 @@ def test_quick_sweep_cli_writes_table_plots_and_resumes(tmp_path, capsys):
     from experiments.cli import main
 
     out = tmp_path / "sweep"
-    args = ["sweep", "delays", "--quick", "--rates", "2", "10", "--lags", "0.15", "--samples", "40", "--eval-every", "20",
+    args = ["sweep", "delays", "--quick", "--rates", "2.5", "12.5", "--valve-slowdown", "0.15", "--samples", "40", "--eval-every", "20",
             "--out", str(out), "--json", "--workers", "2"]
     assert main(args) == 0
     doc = json.loads(capsys.readouterr().out)
     rows = doc["settings"]
-    assert [(r["rate_hz"], r["lag_s"]) for r in rows] == [(2.0, 0.15), (10.0, 0.15)]
+    assert [(r["rate_hz"], r["valve_slowdown"]) for r in rows] == [(2.5, 0.15), (12.5, 0.15)]
     for r in rows:
         assert r["samples"] == [0, 20, 40] and len(r["mean_m"]) == 3
         assert r["robot_time_s"][-1] == pytest.approx(40 / r["rate_hz"])
-        assert (out / setting_name(r["rate_hz"], r["lag_s"]) / "trial_0_seed0_result.json").is_file()
+        assert (out / setting_name(r["rate_hz"], r["valve_slowdown"]) / "trial_0_seed0_result.json").is_file()
     for name in ("table.md", "sweep.json", "final_vs_rate.png", "curves.png", "config.json"):
         assert (out / name).is_file()
     # resume of a finished sweep loads every setting and gives the same numbers
@@ -51,6 +52,6 @@ def test_quick_sweep_cli_writes_table_plots_and_resumes(tmp_path, capsys):
 
 
 def test_in_process_sweep_without_folder():
-    rows = run_delay_sweep(quick_config(rates_hz=(5.0,), lags_s=(0.6,), samples=20, eval_every=20), workers=1)
+    rows = run_delay_sweep(quick_config(rates_hz=(5.0,), valve_slowdowns=(0.6,), samples=20, eval_every=20), workers=1)
     (row,) = rows
-    assert row["rate_hz"] == 5.0 and row["lag_s"] == 0.6 and row["samples"] == [0, 20]
+    assert row["rate_hz"] == 5.0 and row["valve_slowdown"] == 0.6 and row["samples"] == [0, 20]

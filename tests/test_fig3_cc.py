@@ -42,7 +42,7 @@ def test_fig3_json_has_one_schema_on_both_plants():
     from experiments.validate import cc_fig3
 
     cc, twin = cc_fig3(quick=True), validate_fig3(quick=True)
-    schema = {"std_cm", "paper_std_cm", "relative_error", "within_20pct", "n", "saturated_fraction", "cc_std_cm"}
+    schema = {"std_cm", "paper_std_cm", "relative_error", "within_15pct", "n", "saturated_fraction", "cc_std_cm"}
     shared = set(cc) & set(twin)
     assert schema <= shared  # the twin may gain keys; these stay common
     for key in shared:

@@ -110,8 +110,9 @@ def test_viscoelastic_creep_is_seeded_switchable_and_moves_the_stops() -> None:
     np.testing.assert_array_equal(off.permanent_set, np.zeros(9))
     assert np.all(on.permanent_set > 0) and np.all(on.permanent_set <= CreepParams().set_max)
     tid = on.model.tendon("seg3_b2").id
-    assert on.model.tendon_lengthspring[tid, 1] > off.model.tendon_lengthspring[tid, 1]
-    assert np.abs(on.model.qpos_spring - off.model.qpos_spring).max() > 0
+    assert on.model.tendon_lengthspring[tid, 1] > off.model.tendon_lengthspring[tid, 1]  # the extension stop
+    wall = on.model.tendon("seg3_b2_wall1").id
+    assert on.model.tendon_lengthspring[wall, 0] > off.model.tendon_lengthspring[wall, 0]  # and the rest length
 
 
 def test_bad_condition_is_rejected() -> None:

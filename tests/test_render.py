@@ -64,3 +64,32 @@ def test_scene_view_refuses_another_model_variant():
 
     with pytest.raises(ValueError, match="plant: only the default twin model"):
         SceneView(Fake(), 64, 48)
+
+
+def test_cameras_frame_the_whole_trunk_in_every_posture() -> None:
+    """The side and top cameras of scene.xml see every body, the palm and the finger tips in the most bent
+    postures of the workspace (each segment's bellows at their limits in turn, from random open-loop holds)."""
+    import mujoco
+    from importlib import resources
+
+    from bha_twin.rendering import in_view
+    from bha_twin.twin import NoiseParams, TwinPlant
+
+    scene = mujoco.MjModel.from_xml_path(str(resources.files("models").joinpath("scene.xml")))
+    data = mujoco.MjData(scene)
+    plant = TwinPlant(seed=0, noise=NoiseParams(0.0, 0.0))
+    pmax = plant.geometry.pressure_max_per_bellow
+    extremes = [np.tile(np.roll([1.0, 0.0, 0.0], i), 3) * pmax for i in range(3)]  # one bellow line at max
+    extremes += [np.tile(np.roll([1.0, 1.0, 0.0], i), 3) * pmax for i in range(3)]
+    extremes += list(np.random.default_rng(0).choice([0.0, 1.0], (6, 9)) * pmax)
+    _, palms, _ = plant.hold_many(np.array(extremes), 20.0)
+    assert np.ptp(palms[:, 0]) > 0.8  # the postures really span the workspace
+    for p in extremes:
+        plant.reset()
+        plant.hold_pressure(p, 20.0)
+        data.qpos[:] = plant.data.qpos
+        mujoco.mj_forward(scene, data)
+        tips = [data.geom_xpos[scene.geom(f"finger{k}").id] for k in (1, 2, 3)]
+        points = np.vstack([data.xpos[1 : scene.nbody - 2], data.site("palm").xpos, *tips])  # all but the 2 markers
+        for cam in ("side", "top"):
+            assert in_view(scene, data, cam, points, margin=0.05).all(), (cam, p)

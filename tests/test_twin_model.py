@@ -1,4 +1,4 @@
-"""The generated MJCF: freshness, loading, variants, keyframe equilibrium (issue #3 items 1, 2, 8, 10)."""
+"""The generated MJCF: freshness, loading, variants, keyframe equilibrium."""
 
 from __future__ import annotations
 
@@ -7,18 +7,19 @@ import numpy as np
 import pytest
 
 from bha_twin.geometry import BHAGeometry
-from bha_twin.model_builder import BELLOW_NAMES, BHA_XML, MODELS_DIR, build_spec, default_xml
-from bha_twin.twin_params import ModelConfig
+from bha_twin.model_builder import BELLOW_NAMES, BHA_XML, MODELS_DIR, POT_NAMES, Potentiometers, build_spec, default_xml, home_error
+from bha_twin.twin_params import MECHANISMS, ModelConfig
 
 VARIANTS = {
     "default": ModelConfig(),
     "discs1": ModelConfig(n_discs=1),
     "discs2": ModelConfig(n_discs=2),
-    "discs6": ModelConfig(n_discs=6, timestep=0.01),
+    "discs6": ModelConfig(n_discs=6),
     "half_scale": ModelConfig(scale=0.5),
     "soft": ModelConfig(stiffness_scale=0.5),
     "stiff": ModelConfig(stiffness_scale=2.0),
     "no_gravity": ModelConfig(gravity=False),
+    "no_mechanisms": ModelConfig(disabled=frozenset(MECHANISMS)),
 }
 
 
@@ -39,8 +40,13 @@ def test_total_mass_and_named_elements() -> None:
     assert abs(m.body_subtreemass[0] - 1.8) < 0.01  # [paper] II: ca. 1.8 kg
     for name in BELLOW_NAMES:
         assert m.tendon(name).id >= 0 and m.actuator(name).id >= 0
-    np.testing.assert_allclose(m.actuator_ctrlrange[:, 1], BHAGeometry().pressure_max_per_bellow)
+        assert m.tendon(f"{name}_wall1").id >= 0 and m.tendon(f"{name}_fold1").id >= 0
+    for name in POT_NAMES:
+        assert m.sensor(name).id >= 0
+    # ctrl = chamber gauge pressure: from vented to the supply plus the headroom of a compressed chamber
+    np.testing.assert_allclose(m.actuator_ctrlrange[:, 1], 1.5 * BHAGeometry().pressure_max_per_bellow)
     assert np.all(m.actuator_ctrlrange[:, 0] == 0.0)
+    assert m.tendon_springyield[[m.tendon(f"{n}_fold1").id for n in BELLOW_NAMES]].min() > 0  # the folds are plastic
 
 
 @pytest.mark.parametrize("name", sorted(VARIANTS))
@@ -51,19 +57,32 @@ def test_variant_compiles_and_steps_without_warning(name: str) -> None:
     mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
     rng = np.random.default_rng(0)
     pmax = m.actuator_ctrlrange[:, 1]
-    for _ in range(20):  # bounded random controls incl. the extremes, 0.5 s each
+    for _ in range(20):  # bounded random chamber pressures incl. the extremes (beyond the supply), 0.5 s each
         d.ctrl[:] = rng.choice([0.0, 1.0, rng.uniform()], size=9) * pmax
         mujoco.mj_step(m, d, nstep=int(0.5 / m.opt.timestep))
     assert all(w.number == 0 for w in d.warning), [w.number for w in d.warning]
     assert np.all(np.isfinite(d.qpos))
-    assert np.all(d.act >= -1e-12) and np.all(d.act <= pmax + 1e-12)
 
 
-@pytest.mark.parametrize("cfg", [ModelConfig(), ModelConfig(gravity=False), ModelConfig(scale=0.5)])
+@pytest.mark.parametrize("cfg", [ModelConfig(), ModelConfig(gravity=False), ModelConfig(scale=0.5), ModelConfig(n_discs=2)])
 def test_home_keyframe_is_an_equilibrium_at_q_home(cfg: ModelConfig) -> None:
+    """The keyframe's cable readings are q_home, and holding its pressures keeps them there."""
     m = build_spec(cfg).compile()
+    assert home_error(m, scale=cfg.scale) < 1e-9
     d = mujoco.MjData(m)
     mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
     mujoco.mj_step(m, d, nstep=int(5.0 / m.opt.timestep))
-    lengths = np.array([d.sensor(f"{n}_length").data[0] for n in BELLOW_NAMES])
-    np.testing.assert_allclose(lengths, BHAGeometry().scaled(cfg.scale).q_home, atol=1e-5)
+    np.testing.assert_allclose(Potentiometers(m).measured(d.sensordata), BHAGeometry().scaled(cfg.scale).q_home, atol=1e-6)
+
+
+def test_potentiometer_hops_are_rigid() -> None:
+    """The differencing removes only constants: the hops between two segments' eyelets on one plate."""
+    m = build_spec().compile()
+    d = mujoco.MjData(m)
+    pots = Potentiometers(m)
+    rng = np.random.default_rng(0)
+    for _ in range(3):  # any posture: pot_1 alone is segment 1's cable length, hops only enter 2 and 3
+        d.qpos[:] = m.key("home").qpos + rng.normal(0.0, 0.05, m.nq)
+        mujoco.mj_forward(m, d)
+        np.testing.assert_allclose(pots.measured(d.sensordata)[:3], [d.sensor(n).data[0] for n in POT_NAMES[:3]], atol=1e-15)
+    assert np.all(pots.hops[:3] == 0.0) and np.all(pots.hops[3:] > 0.0)

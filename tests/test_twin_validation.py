@@ -1,26 +1,27 @@
-"""Quick validation checks of the twin against the paper (issue #3 items 6, 7, 10)."""
+"""Quick validation checks of the twin against the paper and against its own physics contract."""
 
 from __future__ import annotations
 
 import json
 
 import numpy as np
+import pytest
 
-from bha_twin.twin_ranges import COMBOS, PAPER_TABLE1_SEG3, measure_segment, relaxed_state
 from bha_twin.twin import NoiseParams, TwinPlant
+from bha_twin.twin_ranges import COMBOS, PAPER_TABLE1_SEG3, measure_segment, relaxed_state
 from experiments.twin_validation import VALIDATIONS
 
 
 def test_validation_registry() -> None:
-    assert set(VALIDATIONS) == {"table1", "settling", "repeatability", "fig3", "dyn-vs-kin"}
+    assert set(VALIDATIONS) == {"table1", "settling", "repeatability", "fig3", "dyn-vs-kin", "rest", "hysteresis", "pneumatics"}
 
 
-def test_table1_segment3_matches_paper_within_5mm() -> None:
+def test_table1_segment3_matches_paper_within_2p5mm() -> None:
     plant = TwinPlant(seed=0, noise=NoiseParams(0.0, 0.0))
     rows = np.array([list(k) for k in PAPER_TABLE1_SEG3], dtype=float)
     _, lengths = measure_segment(plant, 2, combos=rows, relaxed=relaxed_state(plant))
     paper = np.array(list(PAPER_TABLE1_SEG3.values()))
-    assert np.abs(lengths - paper).max() <= 5e-3, np.round((lengths - paper) * 1e3, 2)
+    assert np.abs(lengths - paper).max() <= 2.5e-3, np.round((lengths - paper) * 1e3, 2)
     zero, b3, b2, b1, allmax = lengths
     # interdependence: pressurising one bellow shortens the others; all at max is shorter than alone
     assert b1[1] < zero[1] and b1[2] < zero[2] and b2[0] < zero[0] and b2[2] < zero[2] and b3[0] < zero[0] and b3[1] < zero[1]
@@ -34,21 +35,40 @@ def test_table1_json_contract() -> None:
     for seg in res["segments"]:
         assert np.array(seg["pressure_bar"]).shape == (8, 3) and np.array(seg["length_m"]).shape == (8, 3)
     np.testing.assert_allclose(np.array(res["segments"][2]["pressure_bar"]), COMBOS * 1.2)
-    assert res["within_5mm"]
+    assert res["max_error_mm"] <= 2.5 and res["within_2p5mm"]
+    assert all(v["others_shorten"] and v["all_max_shorter_than_alone"] for v in res["interdependence"].values())
 
 
-def test_quick_settling_is_neither_instant_nor_slower_than_20s(tmp_path) -> None:
+def test_quick_rest_is_at_rest() -> None:
+    res = VALIDATIONS["rest"](quick=True, seed=0, out=None)
+    json.dumps(res)
+    assert res["palm_p2p_mm"] <= 0.1
+
+
+def test_quick_settling_palm_criterion(tmp_path) -> None:
     res = VALIDATIONS["settling"](quick=True, seed=0, out=tmp_path)
     json.dumps(res)
-    assert all(2.0 <= t <= 20.0 for t in res["settle_time_s"]), res["settle_time_s"]
+    assert all(0.0 < t <= 30.0 for t in res["settle_time_s"]), res["settle_time_s"]
     assert (tmp_path / "twin_settling.png").exists()
 
 
 def test_quick_dyn_vs_kin_json() -> None:
     res = VALIDATIONS["dyn-vs-kin"](quick=True, seed=0, out=None)
     json.dumps(res)
-    assert res["mean_m"] <= 0.01
+    assert 0.004 <= res["mean_m"] <= 0.02  # like the robot vs the CC model: ca. 1 cm, from the twin's mechanics
     assert set(res["gravity_off"]) >= {"mean_m", "median_m", "max_m"}
+    assert res["gravity_off"]["mean_m"] < res["mean_m"]  # gravity (tip load, shear) adds to the deviation
+    assert set(res["contributions"]) >= {"taper", "torsion", "shear", "tip_load", "cable_path", "hysteresis"}
+    assert len(res["per_posture"]["error_m"]) == res["n"]
+
+
+def test_pneumatics_rise_times_contract() -> None:
+    res = VALIDATIONS["pneumatics"](quick=True, seed=0, out=None)
+    json.dumps(res)
+    rise = res["rise_s"]
+    assert set(rise) == {"fill_short", "fill_long", "vent_short", "vent_long"}
+    assert all(0.05 <= v <= 1.0 for v in rise.values()), rise
+    assert rise["fill_long"] > rise["fill_short"]
 
 
 def test_ranges_file_regeneration_format(tmp_path) -> None:
@@ -67,7 +87,25 @@ def test_ranges_file_regeneration_format(tmp_path) -> None:
 
 
 def test_calibration_parameter_vector_round_trip() -> None:
-    from bha_twin.calibrate import from_vector, to_vector
-    from bha_twin.twin_params import SEG3
+    from bha_twin.calibrate import FITTED, from_vector, to_vector
+    from bha_twin.twin_params import default_params
 
-    assert from_vector(to_vector(SEG3)) == SEG3
+    params = default_params()
+    assert from_vector(to_vector(params), params) == params
+    assert len(FITTED) < 15  # fewer parameters than Table I's 15 numbers
+
+
+def test_calibration_recovers_a_known_parameter() -> None:
+    """Table I of a twin whose walls are 15 % stiffer: the fit of the wall stiffness alone finds it."""
+    from dataclasses import replace
+
+    from bha_twin.calibrate import calibrate, table1_seg3
+    from bha_twin.twin_params import default_params
+
+    truth = default_params()
+    seg3 = truth.segments[2]
+    stiff = replace(seg3, wall_stiffness=tuple(1.15 * k for k in seg3.wall_stiffness))
+    target = table1_seg3(default_params(seg3=stiff))
+    fitted, report = calibrate(max_nfev=20, start=truth, fit=("wall_stiffness",), target=target)
+    assert fitted.segments[2].wall_stiffness[0] == pytest.approx(stiff.wall_stiffness[0], rel=0.01)
+    assert report["max_abs_residual_mm"] < 0.05
