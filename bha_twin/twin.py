@@ -181,6 +181,7 @@ class TwinPlant:
         self._rng = np.random.default_rng(seed)
         self._q_star = self.q_home.copy()
         self._chambers = self.pneumatics.state(np.zeros(N_BELLOWS), self.q_home)
+        self.last_batch_qpos: NDArray[np.float64] | None = None
         self.reset()
 
     def _contiguous(self, names: list[str]) -> slice:
@@ -296,6 +297,8 @@ class TwinPlant:
         loop.run(ticks, q_star, noise if noise is not None else np.zeros((0, N_BELLOWS)), setpoint)
         if np.any(b.warning[:, :, 1] > 0):
             raise TwinInstabilityError("batch: MuJoCo warnings in the batch (simulation unstable)")
+        # where each simulation ended (nsim, nq): for viewers that film a batch (experiments.render)
+        self.last_batch_qpos = b.bind("qpos").copy() if ticks else np.broadcast_to(self.data.qpos, (n, self.model.nq)).copy()
         lengths = np.broadcast_to(self.pots.measured(sensors()), (n, N_BELLOWS)).copy()
         palm = np.broadcast_to(sensors()[..., self._palm_adr : self._palm_adr + 3], (n, 3)).copy()
         if not (np.all(np.isfinite(lengths)) and np.all(np.isfinite(palm))):

@@ -156,10 +156,11 @@ class SceneView:
         reached: NDArray[np.float64] | None = None,
         markers: Iterable[Marker] = (),
         text: str = "",
+        qpos: NDArray[np.float64] | None = None,
     ) -> NDArray[np.uint8]:
-        """(height, width * cameras, 3) uint8 image of the plant now, with the markers and a caption."""
+        """(height, width * cameras, 3) uint8 image of the plant now (or of ``qpos``), with the markers and a caption."""
         mj = self._mj
-        self.data.qpos[:] = self.plant.data.qpos
+        self.data.qpos[:] = self.plant.data.qpos if qpos is None else qpos
         self._marker(self._target_geom, self._target_body, target)
         self._marker(self._reached_geom, self._reached_body, reached)
         mj.mj_forward(self.model, self.data)
@@ -265,8 +266,18 @@ def _learner(config: RenderConfig, plant: Any, targets: NDArray[np.float64]):  #
 
 
 def _finish(frames: list[NDArray[np.uint8]], out: Path, name: str, fps: float, info: dict[str, Any]) -> dict[str, Any]:
+    """Write the video and its last frame (a still: ``name``.png) atomically."""
+    import io as _io
+
+    from PIL import Image
+
+    from bha_twin.io import atomic_write_bytes
+
     path = write_video(out / f"{name}.mp4", frames, fps=fps)
-    info.update(video=str(path), frames=len(frames), frame_std=float(np.mean([f.std() for f in frames])))
+    buf = _io.BytesIO()
+    Image.fromarray(frames[-1]).save(buf, format="PNG", optimize=True)
+    png = atomic_write_bytes(out / f"{name}.png", buf.getvalue())
+    info.update(video=str(path), still=str(png), frames=len(frames), frame_std=float(np.mean([f.std() for f in frames])))
     return info
 
 
@@ -313,10 +324,11 @@ def render_grid(config: RenderConfig, out: Path, plant: Any | None = None, on_fr
 
 
 class _FilmedHolds:
-    """Plant proxy that renders a frame at the end of every hold (settle) of an evaluation.
+    """Plant proxy that renders a frame at the end of every hold of an evaluation.
 
-    The plant receives exactly the calls it would unfilmed, so the evaluation's numbers do not depend
-    on whether it is filmed.
+    The plant receives exactly the calls it would unfilmed (one batch of independent settles on the
+    twin, ``settle_many``; else one settle after the other), so the evaluation's numbers do not depend on
+    whether it is filmed: a batch is filmed from where each of its simulations ended.
     """
 
     def __init__(self, plant: Any, view: SceneView, X: NDArray[np.float64]) -> None:
@@ -324,19 +336,30 @@ class _FilmedHolds:
         self.frames: list[NDArray[np.uint8]] = []
         self.reached: list[NDArray[np.float64]] = []
 
+    def _film(self, x: NDArray[np.float64], qpos: NDArray[np.float64] | None = None) -> None:
+        k, X = len(self.reached), self._X
+        done = [Marker(p, TARGET_RGBA, 0.007) for p in X] + [Marker(p, REACHED_RGBA, 0.007) for p in self.reached]
+        e = float(np.linalg.norm(x - X[k]))
+        self.frames.append(self._view.frame(X[k], x, done, f"evaluation target {k + 1}/{len(X)}  error {e * 100:.1f} cm", qpos=qpos))
+        self.reached.append(np.asarray(x, dtype=np.float64))
+
     def settle(self, q_star, seconds: float = 20.0):  # noqa: ANN001, ANN201 - learning.plant.Observation
         obs = self._plant.settle(q_star, seconds)
-        k, X = len(self.reached), self._X
-        done = [Marker(x, TARGET_RGBA, 0.007) for x in X] + [Marker(x, REACHED_RGBA, 0.007) for x in self.reached]
-        e = float(np.linalg.norm(obs.x - X[k]))
-        self.frames.append(self._view.frame(X[k], obs.x, done, f"evaluation target {k + 1}/{len(X)}  error {e * 100:.1f} cm"))
-        self.reached.append(np.asarray(obs.x, dtype=np.float64))
+        self._film(obs.x)
         return obs
 
     def __getattr__(self, name: str) -> Any:
-        if name == "settle_many":  # one target after the other, or there is nothing to film
-            raise AttributeError(name)
-        return getattr(self._plant, name)
+        batch = getattr(self._plant, name)
+        if name != "settle_many":
+            return batch
+
+        def filmed(q_star, seconds: float = 20.0):  # noqa: ANN001, ANN202
+            q, x, sat = batch(q_star, seconds)
+            for xk, qpos in zip(x, self._plant.last_batch_qpos):
+                self._film(xk, qpos)
+            return q, x, sat
+
+        return filmed
 
 
 def film_evaluation(learner: Any, plant: Any, X: NDArray[np.float64], config: RenderConfig, out: Path,

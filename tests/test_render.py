@@ -93,3 +93,36 @@ def test_cameras_frame_the_whole_trunk_in_every_posture() -> None:
         points = np.vstack([data.xpos[1 : scene.nbody - 2], data.site("palm").xpos, *tips])  # all but the 2 markers
         for cam in ("side", "top"):
             assert in_view(scene, data, cam, points, margin=0.05).all(), (cam, p)
+
+
+_FILMED = """
+import sys, json
+import numpy as np
+from bha_twin.rendering import select_gl_backend
+select_gl_backend()
+from pathlib import Path
+from bha_twin.kinematics import forward
+from bha_twin.twin import TwinPlant
+from experiments.render import RenderConfig, film_evaluation
+from learning.evaluation import evaluate
+from learning.llm import LocalLinearMap
+from learning.workspace import psi
+plant = TwinPlant(seed=4)
+plant.step(plant.q_home + 0.005)
+learner = LocalLinearMap(psi(forward(plant.q_home)), plant.q_home, 0.1)
+X = forward(plant.q_home + np.random.default_rng(0).normal(0.0, 0.004, (3, 9)))
+s = plant.get_state()
+plain = evaluate(learner, plant, X, seconds=2.0)
+plant.set_state(s)
+filmed, info = film_evaluation(learner, plant, X, RenderConfig.quick("grid"), Path(sys.argv[1]))
+print(json.dumps({"same": bool(np.array_equal(plain.x, filmed.x) and np.array_equal(plain.q, filmed.q)), "frames": info["frames"]}))
+"""
+
+
+def test_filming_an_evaluation_does_not_change_its_numbers(tmp_path):
+    """The filmed evaluation (the main job's grid video) is the same batch of settles as the plain one."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    out = subprocess.run([sys.executable, "-c", _FILMED, str(tmp_path)], capture_output=True, text=True, env=env, timeout=240)
+    assert out.returncode == 0, out.stderr[-3000:]
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    assert res["same"] and res["frames"] >= 3
