@@ -7,6 +7,7 @@ satisfies :class:`learning.plant.Plant` structurally.
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from bha_twin._checks import as_array
 from bha_twin.geometry import N_BELLOWS, BHAGeometry
-from bha_twin.kinematics import forward
+from bha_twin.kinematics import forward, forward_one
 from bha_twin.nonstationary import IDENTITY, PlantCondition
 from bha_twin.ranges import ActuationRanges
 from learning.plant import Observation
@@ -88,6 +89,7 @@ class CCPlant:
             self.ranges = ActuationRanges(self.base_ranges.pressures, lengths, self.base_ranges.source)
         # The home command: the stretched home posture of the current body, inside its ranges.
         self.q_home: NDArray[np.float64] = condition.drift(self.ranges.project(self.geometry.q_home))
+        self._drifting = bool(np.any(condition.drift_gain != 0.0) or np.any(condition.drift_offset != 0.0))
 
     def get_state(self) -> CCState:
         return CCState(self.t, self.q_true.copy(), copy.deepcopy(self._rng.bit_generator.state))
@@ -97,15 +99,21 @@ class CCPlant:
         self.q_true = np.array(state.q_true, dtype=np.float64)
         self._rng.bit_generator.state = copy.deepcopy(state.rng_state)
 
-    def _observe(self, q_star: ArrayLike) -> tuple[NDArray, NDArray, NDArray, NDArray]:
-        """Execute (N, 9) commands: (q_measured, x_measured, q_true, saturated (N,))."""
-        q_star = as_array(q_star, "q_star", N_BELLOWS)
+    def _observe(self, q_star: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+        """Execute validated (9,) or (N, 9) commands: (q_measured, x_measured, q_true, saturated)."""
         cond = self.condition
-        drifting = np.any(cond.drift_gain != 0.0) or np.any(cond.drift_offset != 0.0)
+        drifting = self._drifting
         q_cmd = cond.undrift(q_star) if drifting else q_star  # the true lengths the command asks for
-        q = self.ranges.project(q_cmd)
-        saturated = np.any(np.abs(q - q_cmd) > 1e-12, axis=-1)
-        x = forward(q, self.geometry)
+        if q_cmd.ndim == 1:  # one posture per sample in a learning loop: the unbatched fast paths
+            q = self.ranges.project_one(q_cmd)
+            saturated = q is not q_cmd  # outside some hull by more than its 1e-12 m tolerance
+            if not saturated:
+                q = q_cmd.copy()
+            x = forward_one(q, self.geometry)
+        else:
+            q = self.ranges.project(q_cmd)
+            x = forward(q, self.geometry)
+            saturated = np.any(np.abs(q - q_cmd) > 1e-12, axis=-1)
         q_meas, x_meas = (cond.drift(q) if drifting else q), x
         if self.q_noise_std > 0:
             q_meas = q_meas + self._rng.normal(0.0, self.q_noise_std, q.shape)
@@ -114,9 +122,12 @@ class CCPlant:
         return q_meas, x_meas, q, saturated
 
     def _single(self, q_star: ArrayLike, dt: float) -> Observation:
-        q_star = as_array(q_star, "q_star", N_BELLOWS)
+        if not (isinstance(q_star, np.ndarray) and q_star.dtype == np.float64):
+            q_star = as_array(q_star, "q_star", N_BELLOWS)
         if q_star.shape != (N_BELLOWS,):
             raise ValueError(f"q_star: expected shape ({N_BELLOWS},), got {q_star.shape}")
+        if not math.isfinite(float(q_star.sum())):  # one cheap test per sample; as_array names the entry
+            as_array(q_star, "q_star", N_BELLOWS)
         q, x, q_true, sat = self._observe(q_star)
         self.t += dt
         self.q_true = q_true

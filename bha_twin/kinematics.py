@@ -25,6 +25,7 @@ from bha_twin._checks import as_array, as_lengths
 from bha_twin.geometry import BHAGeometry, N_BELLOWS, N_SEGMENTS
 
 _SQRT3 = np.sqrt(3.0)
+_SQRT3_F = math.sqrt(3.0)  # the same value as a Python float
 _SERIES_T = 2.5e-3  # theta^2 below which the Taylor series is used (theta < 0.05 rad)
 
 
@@ -178,30 +179,37 @@ def forward(q: ArrayLike, geometry: BHAGeometry = BHAGeometry()) -> NDArray[np.f
     return v
 
 
+def forward_one(q: NDArray[np.float64], geometry: BHAGeometry = BHAGeometry()) -> NDArray[np.float64]:
+    """:func:`forward` of one finite posture q (9,) [m], unchecked (a plant's per-sample hot path)."""
+    return np.array(_forward_one(q.tolist(), geometry.bellow_radius, geometry.effector_offset))
+
+
 def _forward_one(q: list[float], radii: tuple[float, ...], offset: float) -> tuple[float, float, float]:
     """:func:`forward` for one posture in plain floats: a learner's 5 Hz loop calls it once per
     sample, where numpy's per-call overhead would cost ~10x the arithmetic. Same formulas."""
     v1, v2, v3 = 0.0, 0.0, offset
+    sqrt, sin, cos = math.sqrt, math.sin, math.cos
     for i in (2, 1, 0):
         l1, l2, l3 = q[3 * i], q[3 * i + 1], q[3 * i + 2]
         b = radii[i]
         L = (l1 + l2 + l3) / 3.0
         ux = (l2 + l3 - 2.0 * l1) / (3.0 * b)
-        uy = (l3 - l2) / (_SQRT3 * b)
+        uy = (l3 - l2) / (_SQRT3_F * b)
         t = ux * ux + uy * uy
         if t < _SERIES_T:
             s = 1.0 - t / 6.0 + t * t / 120.0 - t**3 / 5040.0
             c = 0.5 - t / 24.0 + t * t / 720.0 - t**3 / 40320.0
         else:
-            th = math.sqrt(t)
-            s = math.sin(th) / th
-            c = (1.0 - math.cos(th)) / t
-        a, bb = uy, -ux  # rotation vector w = (uy, -ux, 0); R v = v + s w x v + c w x (w x v)
-        u1, u2, u3 = bb * v3, -a * v3, a * v2 - bb * v1
+            th = sqrt(t)
+            s = sin(th) / th
+            c = (1.0 - cos(th)) / t
+        # rotation vector w = (uy, -ux, 0); R v = v + s w x v + c w x (w x v)
+        u1, u2, u3 = -ux * v3, -uy * v3, uy * v2 + ux * v1
+        Lc = L * c
         v1, v2, v3 = (
-            v1 + s * u1 + c * bb * u3 - L * ux * c,
-            v2 + s * u2 - c * a * u3 - L * uy * c,
-            v3 + s * u3 + c * (a * u2 - bb * u1) + L * s,
+            v1 + s * u1 - c * ux * u3 - Lc * ux,
+            v2 + s * u2 - c * uy * u3 - Lc * uy,
+            v3 + s * u3 + c * (uy * u2 + ux * u1) + L * s,
         )
     return v1, v2, v3
 

@@ -44,6 +44,7 @@ TABLE1_AFTER = {
 }
 
 _TOL = 1e-12  # [m] slack of the half-space test; far below any physical length resolution
+_all = np.logical_and.reduce  # ndarray.all without its Python wrapper (the per-sample hot path)
 
 
 def ranges_path() -> Path:
@@ -85,51 +86,58 @@ class SegmentHull:
         e = np.array(sorted(edges))
         return cls(pts[hull.vertices], normals, offsets, pts[e[:, 0]], pts[e[:, 1]])
 
+    def __post_init__(self) -> None:
+        # Derived once for the single-point projection (a learner projects one command per sample).
+        ab = self.edge_b - self.edge_a
+        object.__setattr__(self, "_edge_ab", ab)
+        object.__setattr__(self, "_edge_inv_ab2", 1.0 / np.sum(ab**2, -1))
+        object.__setattr__(self, "_edge_a_ab", np.sum(self.edge_a * ab, -1))
+        object.__setattr__(self, "_normals_t", np.ascontiguousarray(self.normals.T))
+        object.__setattr__(self, "_offsets_tol", self.offsets + 1e-10)
+
     def contains(self, l: NDArray[np.float64], tol: float = 1e-9) -> NDArray[np.bool_]:
         """(..., 3) lengths -> (...,) True where inside (with ``tol`` [m] slack)."""
         return np.all(l @ self.normals.T <= self.offsets + tol, axis=-1)
 
-    def project_one(self, l: NDArray[np.float64]) -> NDArray[np.float64]:
-        """:meth:`project` for one point (3,), with a shortcut for the common case.
-
-        If the plane projection c onto a violated facet lies in the hull, c is the answer: the hull
-        lies in that facet's half-space, whose nearest point to l is c. Otherwise the general method.
-        """
-        d = self.normals @ l - self.offsets
-        violated = np.flatnonzero(d > _TOL)
-        if violated.size == 0:
+    def project_one(self, l: NDArray[np.float64], d: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """:meth:`project` for one point (3,); ``d`` may pass its facet distances normals @ l - offsets (F,)."""
+        if d is None:
+            d = self.normals @ l - self.offsets
+        f = int(d.argmax())
+        if not d[f] > _TOL:
             return l.copy()
-        for f in violated[np.argsort(-d[violated])]:
-            c = l - d[f] * self.normals[f]
-            if np.all(self.normals @ c <= self.offsets + 1e-10):
-                return c
-        return self.project(l[None])[0]
+        c = l - d[f] * self.normals[f]
+        if _all(self.normals @ c <= self._offsets_tol):  # type: ignore[attr-defined]
+            return c
+        s = np.minimum(np.maximum((self._edge_ab @ l - self._edge_a_ab) * self._edge_inv_ab2, 0.0), 1.0)  # type: ignore[attr-defined]
+        e = self.edge_a + s[:, None] * self._edge_ab  # type: ignore[attr-defined]
+        return e[int(((e - l) ** 2).sum(axis=1).argmin())]
 
     def project(self, l: NDArray[np.float64]) -> NDArray[np.float64]:
         """Exact Euclidean nearest point of the hull; (N, 3) -> (N, 3), inside points unchanged.
 
-        The nearest point of a convex polytope lies in the relative interior of a facet, an edge or
-        a vertex: take the plane projections that land inside the hull and the clamped projections
-        onto every edge (which cover the vertices), and keep the nearest candidate.
+        The nearest point c of a convex polytope lies in the relative interior of a facet, an edge or
+        a vertex, and ||l - c|| >= d_f for every facet f (the hull lies in each facet's half-space).
+        So the only facet whose plane projection can be c is the most violated one, and it is c when
+        it lies in the hull; otherwise c is the nearest of the clamped projections onto every edge
+        (which cover the vertices). Chunked, so that the (chunk, E, 3) temporaries stay small.
         """
-        inside = self.contains(l, tol=_TOL)
         out = l.copy()
-        if inside.all():
-            return out
-        p = l[~inside]
-        # Facet candidates: (P, F, 3)
-        dist = p @ self.normals.T - self.offsets
-        cand_f = p[:, None, :] - dist[..., None] * self.normals[None]
-        feasible = np.all(cand_f @ self.normals.T <= self.offsets + 1e-10, axis=-1)
-        d_f = np.where(feasible, np.sum((cand_f - p[:, None, :]) ** 2, -1), np.inf)
-        # Edge candidates: (P, E, 3)
-        ab = self.edge_b - self.edge_a
-        s = np.clip(np.einsum("pei,ei->pe", p[:, None, :] - self.edge_a[None], ab) / np.sum(ab**2, -1), 0.0, 1.0)
-        cand_e = self.edge_a[None] + s[..., None] * ab[None]
-        d_e = np.sum((cand_e - p[:, None, :]) ** 2, -1)
-        cand = np.concatenate([cand_f, cand_e], axis=1)
-        best = np.argmin(np.concatenate([d_f, d_e], axis=1), axis=1)
-        out[~inside] = cand[np.arange(len(p)), best]
+        dist = l @ self._normals_t - self.offsets  # (N, F)  # type: ignore[attr-defined]
+        f = dist.argmax(axis=1)
+        d_max = dist[np.arange(len(l)), f]
+        outside = np.flatnonzero(d_max > _TOL)
+        c = l[outside] - d_max[outside, None] * self.normals[f[outside]]
+        out[outside] = c
+        rest = outside[~np.all(c @ self._normals_t <= self._offsets_tol, axis=1)]  # type: ignore[attr-defined]
+        ab = self._edge_ab  # type: ignore[attr-defined]
+        for i in range(0, rest.size, 4096):
+            idx = rest[i : i + 4096]
+            p = l[idx]
+            s = np.clip((p @ ab.T - self._edge_a_ab) * self._edge_inv_ab2, 0.0, 1.0)  # (P, E)  # type: ignore[attr-defined]
+            cand = self.edge_a[None] + s[..., None] * ab[None]  # (P, E, 3)
+            best = np.argmin(np.sum((cand - p[:, None, :]) ** 2, -1), axis=1)
+            out[idx] = cand[np.arange(len(p)), best]
         return out
 
 
@@ -155,9 +163,20 @@ class ActuationRanges:
             raise ValueError("lengths: must be > 0 m")
         object.__setattr__(self, "lengths", lengths)
         object.__setattr__(self, "pressures", as_array(self.pressures, "pressures", 3))
-        object.__setattr__(
-            self, "_hulls", tuple(SegmentHull.from_points(lengths[i], f"lengths[segment {i + 1}]") for i in range(N_SEGMENTS))
-        )
+        hulls = tuple(SegmentHull.from_points(lengths[i], f"lengths[segment {i + 1}]") for i in range(N_SEGMENTS))
+        object.__setattr__(self, "_hulls", hulls)
+        # All facets of the three hulls as one block-diagonal (3 F, 9) system, padded to F facets per
+        # segment with never-violated rows (0 . l <= 1), for the one-posture test of project_one():
+        # one matrix-vector product and one reduction instead of three of each.
+        n_f = max(len(h.offsets) for h in hulls)
+        block = np.zeros((N_SEGMENTS, n_f, N_BELLOWS))
+        offsets = np.ones((N_SEGMENTS, n_f))
+        for i, h in enumerate(hulls):
+            block[i, : len(h.offsets), 3 * i : 3 * i + 3] = h.normals
+            offsets[i, : len(h.offsets)] = h.offsets
+        object.__setattr__(self, "_facets", block.reshape(N_SEGMENTS * n_f, N_BELLOWS))
+        object.__setattr__(self, "_offsets", offsets.reshape(-1))
+        object.__setattr__(self, "_n_facets", n_f)
 
     @property
     def hulls(self) -> tuple[SegmentHull, SegmentHull, SegmentHull]:
@@ -206,13 +225,24 @@ class ActuationRanges:
         """
         q = as_array(q_star, "q_star", N_BELLOWS)
         if q.ndim == 1:  # one command per sample in a learning loop: skip the batch machinery
-            out = q.copy()
-            for i, h in enumerate(self.hulls):
-                out[3 * i : 3 * i + 3] = h.project_one(q[3 * i : 3 * i + 3])
-            return out
+            out = self.project_one(q)
+            return out.copy() if out is q else out
         flat = q.reshape(-1, N_SEGMENTS, BELLOWS_PER_SEGMENT)
         out = np.stack([h.project(flat[:, i, :]) for i, h in enumerate(self.hulls)], axis=1)
         return out.reshape(q.shape)
+
+    def project_one(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`project` for one finite posture (9,), unchecked: one product tests all facets and
+        only segments outside their hull are projected. Returns ``q`` itself (no copy) when q is in Q."""
+        d = (self._facets @ q - self._offsets).reshape(N_SEGMENTS, self._n_facets)  # type: ignore[attr-defined]
+        out = q
+        for i, worst in enumerate(np.maximum.reduce(d, axis=1).tolist()):
+            if worst > _TOL:
+                if out is q:
+                    out = q.copy()
+                h = self.hulls[i]
+                out[3 * i : 3 * i + 3] = h.project_one(q[3 * i : 3 * i + 3], d[i, : len(h.offsets)])
+        return out
 
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Per-bellow min and max length over the hull vertices, each (9,) [m]."""

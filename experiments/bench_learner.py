@@ -30,8 +30,10 @@ def _workspace_map(n_prototypes: int = 115, seed: int = 0) -> tuple[LocalLinearM
         p = rng.uniform(lo, hi)
         if m.min_distance(p) >= m.radius:
             m.insert(p)
-            m._A[m.size - 1] += rng.normal(scale=0.01, size=m._A.shape[1:])  # non-trivial local maps
         tries += 1
+    st = m.state_dict()
+    st["blocks"] = st["blocks"] + rng.normal(scale=0.01, size=st["blocks"].shape)  # non-trivial local maps
+    m.load_state_dict(st)
     inputs = rng.uniform(lo, hi, size=(20_000, 3))
     keep = np.array([m.min_distance(p) < m.radius for p in inputs])  # no insertion while timing
     return m, inputs[keep]

@@ -15,8 +15,9 @@ coordinates), so that neither g(psi) nor its Jacobian at psi change.
 Learning (Sec. III-D): one step of online gradient descent with rate eta on
 E_w^Q = w * ||q - g(psi)||^2:  o_k += 2 eta w r_k e,  W_k += 2 eta w r_k e z_k^T,  e = q - g(psi).
 
-Responsibilities are computed with the minimum squared distance subtracted before exp, which gives
-the same soft-max but never underflows to 0/0 far from all prototypes.
+Responsibilities: b_k = exp(-||z_k||^2) directly; only when their sum is below 1e-290 (far from
+every prototype) is the minimum squared distance subtracted before exp, which gives the same
+soft-max but never underflows to 0/0.
 """
 
 from __future__ import annotations
@@ -29,6 +30,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 _FORMAT = "bha-llm-v1"
+_TINY = 1e-290  # below this soft-max normaliser the exponents are shifted (b would lose digits, then underflow)
+_EXP_MINUS_ONE = math.exp(-1.0)  # b(z) at ||z|| = 1, i.e. at distance d
+_max, _sum = np.maximum.reduce, np.add.reduce  # the ufunc reductions without ndarray.max/sum's Python wrappers
 _STATE_FORMAT = "bha-llm-state-v1"
 
 
@@ -47,18 +51,22 @@ def _vec(v: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
 class LocalLinearMap:
     """The inverse estimate g: psi (n_in,) -> q (n_out,) as a growing local-linear map.
 
-    Storage: for speed each local function is kept as one (n_in + 1, n_out) block
-    A_k = [W_k^T; o_k^T], so that g(psi) = sum_k r_k [z_k, 1] A_k is a single matrix-vector product
-    and a gradient step a single outer product.
+    Storage, laid out for the per-sample hot loop (where numpy's per-call cost, not the arithmetic,
+    sets the price at ~100 prototypes, so every step is one call on long contiguous rows):
+    prototypes transposed, P^T (n_in, K); the local functions as one matrix A^T (n_out, K (n_in + 1))
+    whose columns k (n_in + 1) ... k (n_in + 1) + n_in hold [W_k, o_k]; then
+    g(psi) = A^T vec(r_k [z_k, 1]) is one matrix-vector product and a gradient step one rank-1
+    update.
 
     Args:
         center: (n_in,) first prototype p_1, e.g. psi(f(q_home)) (Sec. III-D).
         offset: (n_out,) its output o_1, e.g. q_home; W_1 = 0, so g = q_home initially (Sec. III-A).
         radius: d, the local learning distance (Table II: 0.1).
-        capacity: initial storage for prototypes (grows by doubling).
     """
 
-    def __init__(self, center: ArrayLike, offset: ArrayLike, radius: float = 0.1, capacity: int = 256) -> None:
+    kind = "llm"  # name in learning.regressor.REGRESSORS
+
+    def __init__(self, center: ArrayLike, offset: ArrayLike, radius: float = 0.1) -> None:
         c = np.asarray(center, dtype=np.float64)
         o = np.asarray(offset, dtype=np.float64)
         if c.ndim != 1 or c.size < 1 or not np.all(np.isfinite(c)):
@@ -67,59 +75,82 @@ class LocalLinearMap:
             raise ValueError(f"offset: need a finite 1-D vector, got shape {o.shape}")
         if not (isinstance(radius, (int, float)) and math.isfinite(radius) and radius > 0):
             raise ValueError(f"radius: need a finite d > 0, got {radius}")
-        if int(capacity) < 1:
-            raise ValueError(f"capacity: need >= 1, got {capacity}")
         self.n_in = int(c.size)
         self.n_out = int(o.size)
         self.radius = float(radius)
         self._inv_d = 1.0 / self.radius
-        cap = int(capacity)
-        self._P = np.zeros((cap, self.n_in))
-        self._A = np.zeros((cap, self.n_in + 1, self.n_out))  # [W_k^T; o_k^T]
-        self._Z = np.zeros((cap, self.n_in + 1))  # work buffer r_k [z_k, 1]
-        self._P[0] = c
-        self._A[0, self.n_in] = o
-        self.size = 1
+        self._alloc()
+        self._append(c, o, np.zeros((self.n_out, self.n_in)))
 
-    # -- state ---------------------------------------------------------------------------------------
+    # -- storage -------------------------------------------------------------------------------------
+    def _alloc(self) -> None:
+        """Empty storage (size 0). The arrays always have exactly the map's size: numpy's strided
+        (non-contiguous) loops cost ~4x contiguous ones, and re-allocating at each of the ~100
+        insertions of a run costs nothing measurable."""
+        self._PT = np.zeros((self.n_in, 0))  # p_k as columns
+        self._AT = np.zeros((self.n_out, 0))  # [W_k, o_k] as column blocks
+        self._minus_ones = -np.ones(self.n_in)
+        self._set_size(0)
+
+    def _set_size(self, k: int) -> None:
+        """Set the number of prototypes (the stored arrays must have it) and size the work buffers."""
+        ni, w = self.n_in, self.n_in + 1
+        self.size = k
+        self._PTd = self._PT * self._inv_d  # p_k / d
+        self._zT = np.zeros((ni, k))  # work: z_k as columns
+        self._sq = np.zeros((ni, k))  # work: z_k^2
+        self._s = np.zeros(k)  # work: ||z_k||^2, then b_k, then r_k
+        self._Z = np.zeros((k, w))  # work: rows r_k [z_k, 1]
+        self._ZTz = self._Z.T[:ni]  # (n_in, k) view of the rows' z part
+        self._ZTr = self._Z[:, ni]  # (k,) view of the rows' r part
+        self._Zf = self._Z.reshape(k * w)
+        self._Zrow = self._Zf[None, :]  # (1, k (n_in + 1)) view of the rows
+        self._T = np.zeros((self.n_out, k * w))  # work: the rank-1 gradient step
+
+    def _blocks(self) -> NDArray[np.float64]:
+        """(K, n_in + 1, n_out) blocks [W_k^T; o_k^T] (a copy)."""
+        return np.ascontiguousarray(self._AT.T.reshape(self.size, self.n_in + 1, self.n_out))
+
+    def _set_blocks(self, P: NDArray[np.float64], blocks: NDArray[np.float64]) -> None:
+        """Replace all prototypes (K, n_in) and blocks (K, n_in + 1, n_out)."""
+        k = P.shape[0]
+        self._PT = np.ascontiguousarray(P.T, dtype=np.float64)
+        self._AT = np.ascontiguousarray(blocks.reshape(k * (self.n_in + 1), self.n_out).T, dtype=np.float64)
+        self._set_size(k)
+
     @property
     def prototypes(self) -> NDArray[np.float64]:
-        """(K, n_in) prototype centres p_k (a view)."""
-        return self._P[: self.size]
+        """(K, n_in) prototype centres p_k (a copy)."""
+        return np.ascontiguousarray(self._PT.T)
 
     @property
     def weights(self) -> NDArray[np.float64]:
         """(K, n_out, n_in) local weight matrices W_k (a copy)."""
-        return np.ascontiguousarray(np.transpose(self._A[: self.size, : self.n_in, :], (0, 2, 1)))
+        return np.ascontiguousarray(np.transpose(self._blocks()[:, : self.n_in, :], (0, 2, 1)))
 
     @property
     def offsets(self) -> NDArray[np.float64]:
         """(K, n_out) local offsets o_k (a copy)."""
-        return self._A[: self.size, self.n_in, :].copy()
-
-    def _grow(self) -> None:
-        cap = 2 * self._P.shape[0]
-        for name, fill in (("_P", 0.0), ("_A", 0.0), ("_Z", 0.0)):
-            old = getattr(self, name)
-            new = np.full((cap,) + old.shape[1:], fill)
-            new[: self.size] = old[: self.size]
-            setattr(self, name, new)
+        return self._blocks()[:, self.n_in, :].copy()
 
     # -- evaluation ----------------------------------------------------------------------------------
-    def _local(self, psi: NDArray[np.float64]):
-        """For one input psi (n_in,): z (K, n_in), r (K,), r_k [z_k, 1] (K, n_in+1) (a view of a
-        work buffer), g (n_out,), and the min squared distance in units of d^2."""
-        n = self.size
-        z = (psi - self._P[:n]) * self._inv_d
-        s = np.einsum("ki,ki->k", z, z)
-        s_min = s.min()
-        b = np.exp(s_min - s)
-        r = b * (1.0 / b.sum())
-        rz = self._Z[:n]
-        np.multiply(z, r[:, None], out=rz[:, : self.n_in])
-        rz[:, self.n_in] = r
-        g = rz.reshape(-1) @ self._A[:n].reshape(-1, self.n_out)
-        return z, r, rz, g, float(s_min)
+    def _local(self, psi: NDArray[np.float64], test_far: bool = False):
+        """For one input psi (n_in,): z^T (n_in, K), r (K,), rows r_k [z_k, 1] (K, n_in+1), g (n_out,),
+        and (if ``test_far``, else False) whether psi is at least d from every prototype. z, r and
+        the rows are views of work buffers that the next call overwrites."""
+        z = np.subtract(psi[:, None] * self._inv_d, self._PTd, out=self._zT)  # z_k = psi / d - p_k / d
+        s = np.dot(self._minus_ones, np.multiply(z, z, out=self._sq), out=self._s)  # -||z_k||^2
+        b = np.exp(s, out=s)  # b(z_k)
+        far = test_far and bool(_max(b) <= _EXP_MINUS_ONE)  # ||psi - p_k||^2 / d^2 >= 1 for all k
+        n = _sum(b)
+        if not n > _TINY:  # far from every prototype: shift the exponents so that b never underflows to 0/0
+            s = np.dot(self._minus_ones, self._sq, out=self._s)
+            b = np.exp(np.subtract(s, _max(s), out=s), out=s)
+            n = _sum(b)
+        r = np.multiply(b, 1.0 / n, out=self._ZTr)  # r_k = b_k / n(psi), into the rows' last column
+        np.multiply(z, r, out=self._ZTz)
+        g = self._AT @ self._Zf
+        return z, r, self._Z, g, far
 
     def predict(self, psi: ArrayLike) -> NDArray[np.float64]:
         """g(psi) for one (n_in,) or many (N, n_in) inputs -> (n_out,) or (N, n_out)."""
@@ -129,17 +160,16 @@ class LocalLinearMap:
                 raise ValueError(f"psi: expected shape ({self.n_in},), got {p.shape}")
             if not np.all(np.isfinite(p)):
                 raise ValueError("psi: contains NaN or inf")
-            return self._local(p)[3]
+            return self._local(p)[3].copy()
         if p.ndim != 2 or p.shape[1] != self.n_in:
             raise ValueError(f"psi: expected shape (N, {self.n_in}), got {p.shape}")
         if not np.all(np.isfinite(p)):
             raise ValueError("psi: contains NaN or inf")
-        n = self.size
-        A = self._A[:n].reshape(-1, self.n_out)
+        P, A = self.prototypes, self._AT.T
         out = np.empty((len(p), self.n_out))
         for i in range(0, len(p), 2048):  # chunks bound the (chunk, K, n_in) temporaries
             c = p[i : i + 2048]
-            z = (c[:, None, :] - self._P[None, :n]) * self._inv_d  # (N, K, n_in)
+            z = (c[:, None, :] - P[None]) * self._inv_d  # (N, K, n_in)
             s = np.einsum("nki,nki->nk", z, z)
             b = np.exp(s.min(axis=1, keepdims=True) - s)
             r = b / b.sum(axis=1, keepdims=True)
@@ -156,10 +186,11 @@ class LocalLinearMap:
         p = _vec(psi, "psi", self.n_in)
         return self._jacobian_bracket(*self._local(p)[:2]) * self._inv_d
 
-    def _jacobian_bracket(self, z: NDArray[np.float64], r: NDArray[np.float64]) -> NDArray[np.float64]:
-        """d * J = sum_k r_k W_k - 2 sum_k r_k g_k(z_k) (z_k - zbar)^T, (n_out, n_in)."""
-        n, ni = self.size, self.n_in
-        A = self._A[:n]
+    def _jacobian_bracket(self, zT: NDArray[np.float64], r: NDArray[np.float64]) -> NDArray[np.float64]:
+        """d * J = sum_k r_k W_k - 2 sum_k r_k g_k(z_k) (z_k - zbar)^T, (n_out, n_in); z^T (n_in, K)."""
+        ni = self.n_in
+        A = self._blocks()
+        z = zT.T
         loc = np.einsum("ki,kio->ko", z, A[:, :ni, :]) + A[:, ni, :]  # g_k(z_k), (K, n_out)
         zbar = r @ z
         W = np.einsum("k,kio->oi", r, A[:, :ni, :])
@@ -168,23 +199,20 @@ class LocalLinearMap:
     def min_distance(self, psi: ArrayLike) -> float:
         """Distance from psi (n_in,) to the nearest prototype."""
         p = _vec(psi, "psi", self.n_in)
-        return float(np.sqrt(np.min(np.sum((p - self.prototypes) ** 2, axis=1))))
+        return float(np.sqrt(np.min(np.sum((p[:, None] - self._PT) ** 2, axis=0))))
 
     # -- learning ------------------------------------------------------------------------------------
     def insert(self, psi: ArrayLike) -> None:
         """Add a prototype at psi (n_in,) with o = g(psi), W = d J(psi) (Sec. III-D), unconditionally."""
         p = _vec(psi, "psi", self.n_in)
         z, r, _, g, _ = self._local(p)
-        self._append(p, g, self._jacobian_bracket(z, r))
+        self._append(p, g.copy(), self._jacobian_bracket(z, r))
 
     def _append(self, p: NDArray[np.float64], o: NDArray[np.float64], W: NDArray[np.float64]) -> None:
-        if self.size == self._P.shape[0]:
-            self._grow()
-        k = self.size
-        self._P[k] = p
-        self._A[k, : self.n_in, :] = W.T
-        self._A[k, self.n_in, :] = o
-        self.size = k + 1
+        """Append prototype p (n_in,) with offset o (n_out,) and weights W (n_out, n_in)."""
+        self._PT = np.concatenate([self._PT, p[:, None]], axis=1)
+        self._AT = np.concatenate([self._AT, W, o[:, None]], axis=1)
+        self._set_size(self.size + 1)
 
     def update(self, psi: ArrayLike, q: ArrayLike, weight: float, rate: float) -> float:
         """Insert if needed, then one gradient step on weight * ||q - g(psi)||^2 (Sec. III-D).
@@ -211,62 +239,59 @@ class LocalLinearMap:
             raise ValueError("psi, q: contain NaN or inf")
         return self.update_unchecked(p, t, float(weight), float(rate))
 
+    def _insert_if_far(self, psi: NDArray[np.float64]):
+        """:meth:`_local` at psi, inserting a prototype first if psi is >= d from all (Sec. III-D)."""
+        z, r, rz, g, far = self._local(psi, test_far=True)
+        if far:  # ||psi - p_k|| >= d for every k: insert; g(psi) and J(psi) are unchanged
+            self._append(psi.copy(), g, self._jacobian_bracket(z, r))  # W = d J(psi)
+            z, r, rz, g, _ = self._local(psi)
+        return z, r, rz, g
+
     def update_unchecked(self, psi: NDArray[np.float64], q: NDArray[np.float64], weight: float, rate: float) -> float:
         """:meth:`update` without argument checks (hot loop; arguments must be valid float arrays)."""
-        z, r, rz, g, s_min = self._local(psi)
-        if s_min >= 1.0:  # ||psi - p_k|| >= d for every k: insert; g(psi) and J(psi) are unchanged
-            self._append(psi.copy(), g, self._jacobian_bracket(z, r))  # W = d J(psi)
-            z, r, rz, g, s_min = self._local(psi)
+        _, _, _, g = self._insert_if_far(psi)
         e = q - g
         err = weight * float(e @ e)
         if weight > 0.0:
-            # dE/dA_k = -2 w r_k [z_k, 1]^T e  ->  A_k += 2 eta w r_k [z_k, 1]^T e
-            A = self._A[: self.size].reshape(-1, self.n_out)
-            A += np.multiply.outer((2.0 * rate * weight) * rz.reshape(-1), e)
+            # dE/dA_k = -2 w r_k [z_k, 1]^T e  ->  A_k += 2 eta w r_k [z_k, 1]^T e, one rank-1 step
+            # as a (n_out, 1) x (1, K (n_in + 1)) product (the same numbers as an outer product)
+            ce = (2.0 * rate * weight) * e
+            np.add(self._AT, np.dot(ce[:, None], self._Zrow, out=self._T), out=self._AT)
         return err
 
     # -- state capture (resumable runs) -------------------------------------------------------------
     def state_dict(self) -> dict[str, object]:
-        """Everything that determines the map's future, as arrays + JSON scalars (learning.state).
-
-        The storage capacity is kept too, so a restored map allocates exactly the same buffers.
-        """
+        """Everything that determines the map's future, as arrays + JSON scalars (learning.state)."""
         return {
             "format": _STATE_FORMAT,
             "n_in": self.n_in,
             "n_out": self.n_out,
             "radius": self.radius,
             "size": self.size,
-            "capacity": int(self._P.shape[0]),
-            "prototypes": self._P[: self.size].copy(),
-            "blocks": self._A[: self.size].copy(),
+            "prototypes": self.prototypes,
+            "blocks": self._blocks(),
         }
 
     def load_state_dict(self, state: dict[str, object]) -> None:
         """Restore a state from :meth:`state_dict` (in place; dimensions must match)."""
         from learning.state import require
 
-        st = require(state, ("format", "n_in", "n_out", "radius", "size", "capacity", "prototypes", "blocks"), "LocalLinearMap")
+        st = require(state, ("format", "n_in", "n_out", "radius", "size", "prototypes", "blocks"), "LocalLinearMap")
         if st["format"] != _STATE_FORMAT:
             raise ValueError(f"state: not a {_STATE_FORMAT} state (format {st['format']!r})")
         if (int(st["n_in"]), int(st["n_out"])) != (self.n_in, self.n_out):
             raise ValueError(f"state: map dimensions {st['n_in']}->{st['n_out']} differ from {self.n_in}->{self.n_out}")
-        k, cap = int(st["size"]), int(st["capacity"])
+        k = int(st["size"])
         P = np.asarray(st["prototypes"], dtype=np.float64)
         A = np.asarray(st["blocks"], dtype=np.float64)
-        if not (1 <= k <= cap) or P.shape != (k, self.n_in) or A.shape != (k, self.n_in + 1, self.n_out):
-            raise ValueError(f"state: inconsistent map state (size {k}, capacity {cap}, shapes {P.shape}, {A.shape})")
+        if k < 1 or P.shape != (k, self.n_in) or A.shape != (k, self.n_in + 1, self.n_out):
+            raise ValueError(f"state: inconsistent map state (size {k}, shapes {P.shape}, {A.shape})")
         radius = float(st["radius"])  # type: ignore[arg-type]
         if not (math.isfinite(radius) and radius > 0):
             raise ValueError(f"state: radius must be > 0, got {radius}")
         self.radius = radius
         self._inv_d = 1.0 / radius
-        self._P = np.zeros((cap, self.n_in))
-        self._A = np.zeros((cap, self.n_in + 1, self.n_out))
-        self._Z = np.zeros((cap, self.n_in + 1))
-        self._P[:k] = P
-        self._A[:k] = A
-        self.size = k
+        self._set_blocks(P, A)  # after _inv_d: it scales the stored prototypes
 
     # -- persistence ---------------------------------------------------------------------------------
     def save(self, path: str | Path | BinaryIO, **meta: ArrayLike) -> None:
@@ -302,12 +327,8 @@ class LocalLinearMap:
             raise ValueError(f"path: cannot read {path} as npz ({exc})") from None
         if P.ndim != 2 or P.shape[0] < 1 or O.ndim != 2 or W.shape != (P.shape[0], O.shape[1], P.shape[1]) or O.shape[0] != P.shape[0]:
             raise ValueError(f"path: {path} has inconsistent shapes {P.shape}, {W.shape}, {O.shape}")
-        m = cls(P[0], O[0], radius=d, capacity=max(256, P.shape[0]))
-        k = P.shape[0]
-        m._P[:k] = P
-        m._A[:k, : m.n_in, :] = np.transpose(W, (0, 2, 1))
-        m._A[:k, m.n_in, :] = O
-        m.size = k
+        m = cls(P[0], O[0], radius=d)
+        m._set_blocks(P, np.concatenate([np.transpose(W, (0, 2, 1)), O[:, None, :]], axis=1))
         return m
 
     @staticmethod

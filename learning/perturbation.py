@@ -101,9 +101,9 @@ class Perturbation:
         if self._i >= self._buf.shape[0]:
             self._buf = self._rng.standard_normal((self._block, self._e.size)) * self._sdd
             self._i = 0
-        self._e = self._c * (self._e + self._buf[self._i])
+        e = self._e  # in place: A and b stay views of it
+        np.multiply(np.add(e, self._buf[self._i], out=e), self._c, out=e)
         self._i += 1
-        self._split()
 
     def __call__(self, psi_star: NDArray[np.float64]) -> NDArray[np.float64]:
         """E_t(psi*) = A_t psi* + b_t for psi* (n,) -> (m,)."""
