@@ -39,7 +39,8 @@ from learning.feedback import FeedbackConfig, run_feedback
 from learning.goal_babbling import BabblingConfig, GoalBabbler
 from learning.metrics import performance
 from learning.plant import Plant
-from learning.workspace import GridSpec, derive_grid_spec, grid_layer, psi, sample_targets, target_grid
+from learning.targets import TargetSet, load_targets
+from learning.workspace import GridSpec, derive_grid_spec, grid_layer, psi, target_grid
 
 PlantFactory = Callable[[int], Plant]
 
@@ -54,9 +55,10 @@ class TrialConfig:
     seed: int = 0  # seed of the first trial
     trials: int = 3  # Sec. IV-A: three independent trials
     feedback: bool = True  # run the Sec. IV-C protocol on the final learner
-    heldout: int = 500  # random held-out targets in the grid's volume (0 = none)
-    heldout_seed: int = 12345  # same held-out set for every trial
-    grid_samples: int = 100_000  # random commands used to derive the grid (workspace.derive_grid_spec)
+    targets: str = ""  # targets file (learning.targets; "" = the packaged models/targets.json, resolved in run_experiment)
+    heldout: int = 1000  # points of each held-out set of the targets file evaluated (inside, outside; 0 = none)
+    heldout_seed: int = 12345  # unused since the held-out sets are data (kept so old config.json files compare)
+    grid_samples: int = 100_000  # random commands used to derive a grid from a plant (--write-grid)
     grid_extend: float = 0.02  # [m] commands drawn this far beyond the per-bellow bounds, then projected
     settle_s: float = 20.0  # [s] evaluation hold time, Sec. IV-A
     record_every: int = 10  # keep every 10th x_t (Fig. 6)
@@ -142,18 +144,32 @@ def grid_for_plant(plant: Plant, n: int = 100_000, extend: float = 0.02, seed: i
     return derive_grid_spec(x)
 
 
-def default_grid(config: TrialConfig, factory: PlantFactory) -> GridSpec:
-    """One grid for all trials of an experiment.
-
-    On the CC plant it is derived from the plant itself (:func:`grid_for_plant`, seed of the first
-    trial). A dynamic plant cannot execute 10^5 random postures in reasonable time, so for any other
-    plant the grid is derived from the CC plant, i.e. the CC kinematics with the packaged actuation
-    ranges (models/ranges.json, which the twin measures from its own physics, DESIGN.md); pass
-    ``--grid`` to use another.
-    """
+def derived_grid(config: TrialConfig, factory: PlantFactory) -> GridSpec:
+    """A grid derived from what the plant reaches (:func:`grid_for_plant`, seed of the first trial;
+    ``--write-grid``). A dynamic plant cannot execute 10^5 random postures in reasonable time, so for
+    any plant but the CC plant the CC plant (the CC kinematics with the packaged, twin-measured
+    ranges) is used."""
     if config.plant != "cc":
         factory = default_plant_factory("cc")
     return grid_for_plant(factory(config.seed), config.grid_samples, config.grid_extend, seed=config.seed)
+
+
+def targets_file(config: TrialConfig) -> Path:
+    """The targets file of ``config``: ``config.targets`` or the packaged models/targets.json."""
+    from experiments.targets import targets_path
+
+    return Path(config.targets) if config.targets else targets_path()
+
+
+def target_set(config: TrialConfig) -> TargetSet:
+    """The target set X* and held-out sets of ``config`` (learning.targets; ValueError naming the file)."""
+    return load_targets(targets_file(config))
+
+
+def default_grid(config: TrialConfig, factory: PlantFactory | None = None) -> GridSpec:
+    """The grid of every experiment: the one in the targets file (``--targets``, default the packaged
+    models/targets.json built by ``bha targets build``); ``--grid FILE`` overrides."""
+    return target_set(config).grid
 
 
 @dataclass
@@ -170,8 +186,7 @@ class TrialResult:
     failure_corr: list[float]
     prototypes: list[int]
     errors: list[NDArray[np.float64]]  # per-target errors at each evaluation
-    heldout_mean: float | None = None
-    heldout_median: float | None = None
+    heldout: dict[str, float | None] = field(default_factory=dict)  # "inside_mean_m", ... (feedforward, final g)
     feedback: dict[str, Any] | None = None
     feedback_by_alpha: dict[str, dict[str, Any]] = field(default_factory=dict)
     learner_path: str | None = None
@@ -196,8 +211,8 @@ class TrialResult:
             "feedback_by_alpha": self.feedback_by_alpha,
             "failure_corr": f(self.failure_corr[-1]) if self.failure_corr else None,
             "failure_corr_curve": [f(v) for v in self.failure_corr],
-            "heldout_mean_m": f(self.heldout_mean),
-            "heldout_median_m": f(self.heldout_median),
+            **{f"heldout_{k}": f(v) for k, v in self.heldout.items()},
+            "heldout_mean_m": f(self.heldout.get("inside_mean_m")),  # = heldout_inside_mean_m (older reports read it)
             "last3_mean_m": last3(self.mean),
             "last3_median_m": last3(self.median),
             "prototypes": self.prototypes,
@@ -207,8 +222,19 @@ class TrialResult:
         }
 
 
-def feedback_summary(learner, plant: Plant, targets: NDArray[np.float64], central: NDArray[np.bool_], config: FeedbackConfig, batch: bool | None) -> dict[str, Any]:
-    """Run the Sec. IV-C protocol on the targets and summarise it (JSON-ready)."""
+def heldout_errors(r: Reached) -> NDArray[np.float64]:
+    """(N,) Cartesian errors ||x - x*|| [m] of an evaluation."""
+    return np.linalg.norm(r.x - r.x_star, axis=1)
+
+
+def error_stats(name: str, e: NDArray[np.float64]) -> dict[str, float]:
+    """{name_mean_m, name_median_m, name_max_m} of errors e (N,) [m]."""
+    return {f"{name}_mean_m": float(e.mean()), f"{name}_median_m": float(np.median(e)), f"{name}_max_m": float(e.max())}
+
+
+def feedback_summary(learner, plant: Plant, targets: NDArray[np.float64], central: NDArray[np.bool_], config: FeedbackConfig, batch: bool | None,
+                     heldout: dict[str, NDArray[np.float64]] | None = None) -> dict[str, Any]:
+    """Run the Sec. IV-C protocol on the targets (and on each held-out set) and summarise it (JSON-ready)."""
     fb = run_feedback(learner, plant, targets, config, batch=batch)
     pf = performance(fb.reached.x_star, fb.reached.x, fb.reached.q_star, fb.reached.q, central)
     ff = performance(fb.feedforward.x_star, fb.feedforward.x, fb.feedforward.q_star, fb.feedforward.q, central)
@@ -222,6 +248,7 @@ def feedback_summary(learner, plant: Plant, targets: NDArray[np.float64], centra
         "alpha": config.alpha,
         "steps": fb.steps,
         "feedforward_mean_m": ff.mean,
+        **{k: v for name, xs in (heldout or {}).items() for k, v in error_stats(f"heldout_{name}", heldout_errors(run_feedback(learner, plant, xs, config, batch=batch).reached)).items()},
         "errors_m": d["errors_m"],
     }
 
@@ -240,8 +267,7 @@ def result_state(res: TrialResult) -> dict[str, Any]:
         "seed": int(res.seed),
         **{name: np.array(getattr(res, name), dtype=np.int64 if name in ("samples", "prototypes") else np.float64) for name in _RESULT_ARRAYS},
         "errors": np.array(res.errors, dtype=np.float64).reshape(len(res.errors), k),
-        "heldout_mean": res.heldout_mean,
-        "heldout_median": res.heldout_median,
+        "heldout": to_jsonable(res.heldout),
         "feedback": to_jsonable(res.feedback),
         "feedback_by_alpha": to_jsonable(res.feedback_by_alpha),
         "learner_path": res.learner_path,
@@ -260,7 +286,7 @@ def result_from_state(st: dict[str, Any]) -> TrialResult:
         raise ValueError(f"resume: not a {_RESULT_FORMAT} result (format {st['format']!r})")
     lists = {name: [v.item() for v in np.asarray(st[name])] for name in _RESULT_ARRAYS}
     res = TrialResult(int(st["seed"]), errors=[row.copy() for row in np.asarray(st["errors"], dtype=np.float64)], **lists)
-    res.heldout_mean, res.heldout_median = st.get("heldout_mean"), st.get("heldout_median")
+    res.heldout = dict(st.get("heldout") or {})
     res.feedback = st.get("feedback")
     res.feedback_by_alpha = dict(st.get("feedback_by_alpha") or {})
     res.learner_path = st.get("learner_path")
@@ -357,8 +383,10 @@ def run_trial(
         if not resume:
             result_json.unlink(missing_ok=True)
             remove_checkpoint(out, stem)
+    ts = target_set(config)
     if grid is None:
-        grid = default_grid(config, plant_factory)
+        grid = ts.grid
+    held = {name: pts[: config.heldout] for name, pts in (("inside", ts.inside), ("outside", ts.outside))} if config.heldout > 0 else {}
     plant = plant_factory(seed)
     X = target_grid(grid)
     central = grid_layer(grid) == 1
@@ -417,13 +445,10 @@ def run_trial(
         if show is not None:
             show.close()
     res.saturated_fraction = babbler.stats.saturated / max(1, babbler.stats.samples)
-    if config.heldout > 0:
-        Xh = sample_targets(grid, config.heldout, np.random.default_rng(config.heldout_seed))
-        r = evaluate(babbler.llm, plant, Xh, seconds=config.settle_s)
-        eh = np.linalg.norm(r.x - r.x_star, axis=1)
-        res.heldout_mean, res.heldout_median = float(eh.mean()), float(np.median(eh))
+    for name, xs in held.items():  # held-out sets of the targets file (learning.targets), feedforward
+        res.heldout.update(error_stats(name, heldout_errors(evaluate(babbler.llm, plant, xs, seconds=config.settle_s))))
     if config.feedback:
-        res.feedback = feedback_summary(babbler.llm, plant, X, central, config.feedback_config, batch)
+        res.feedback = feedback_summary(babbler.llm, plant, X, central, config.feedback_config, batch, held)
         for a in config.feedback_alphas:
             s = feedback_summary(babbler.llm, plant, X, central, replace(config.feedback_config, alpha=float(a)), batch)
             s.pop("errors_m")
@@ -489,6 +514,8 @@ def summarise(results: list[TrialResult]) -> dict[str, Any]:
         "radial_final_m": stats([t["radial_m"][-1] for t in j]),
         "failure_corr": stats([t["failure_corr"] for t in j]),
         "heldout_mean_m": stats([t["heldout_mean_m"] for t in j]),
+        **{f"heldout_{h}_{k}_m": stats([t.get(f"heldout_{h}_{k}_m") for t in j]) for h in ("inside", "outside") for k in ("mean", "median", "max")},
+        **{f"feedback_heldout_{h}_{k}_m": stats([(t["feedback"] or {}).get(f"heldout_{h}_{k}_m") for t in j]) for h in ("inside", "outside") for k in ("mean", "median", "max")},
         "feedback_mean_m": stats([t["feedback"]["mean_m"] if t["feedback"] else None for t in j]),
         "feedback_median_m": stats([t["feedback"]["median_m"] if t["feedback"] else None for t in j]),
         "feedback_failure_corr": stats([t["feedback"]["failure_corr"] if t["feedback"] else None for t in j]),
@@ -503,7 +530,7 @@ def summarise(results: list[TrialResult]) -> dict[str, Any]:
 def table(results: list[TrialResult]) -> str:
     """Human-readable table (Table III layout plus curves' last-3 means)."""
     lines = [
-        "trial seed |  init  | final mean median  max | last3 mean median | angular@1st final | radial final |  C    | heldout | fb mean median  C     div",
+        "trial seed |  init  | final mean median  max | last3 mean median | angular@1st final | radial final |  C    | held-out in  out | fb mean median  C     div | fb held-out in  out",
     ]
     for i, r in enumerate(results):
         j = r.to_json()
@@ -518,10 +545,12 @@ def table(results: list[TrialResult]) -> str:
         lines.append(
             f"{i:5d} {r.seed:4d} | {c(j['mean_m'][0])} | {c(j['mean_m'][-1])} {c(j['median_m'][-1])} {c(j['max_m'][-1])} |"
             f" {c(j['last3_mean_m'])} {c(j['last3_median_m'])} | {c(j['angular_m'][1] if len(j['angular_m']) > 1 else None)} {c(j['angular_m'][-1])} |"
-            f" {c(j['radial_m'][-1])} | {n(j['failure_corr'])} | {c(j['heldout_mean_m'])} |"
-            f" {c(fb.get('mean_m'))} {c(fb.get('median_m'))} {n(fb.get('failure_corr'))} {fb.get('diverged', '-')}"
+            f" {c(j['radial_m'][-1])} | {n(j['failure_corr'])} | {c(j.get('heldout_inside_mean_m'))} {c(j.get('heldout_outside_mean_m'))} |"
+            f" {c(fb.get('mean_m'))} {c(fb.get('median_m'))} {n(fb.get('failure_corr'))} {fb.get('diverged', '-')} |"
+            f" {c(fb.get('heldout_inside_mean_m'))} {c(fb.get('heldout_outside_mean_m'))}"
         )
-    lines.append("(distances in cm; C = failure correlation eq. 10; fb = Cartesian feedback, Sec. IV-C)")
+    lines.append("(distances in cm; C = failure correlation eq. 10; fb = Cartesian feedback, Sec. IV-C; held-out: mean over the"
+                 " targets file's inside / outside sets)")
     return "\n".join(lines)
 
 
@@ -637,6 +666,9 @@ def run_experiment(
     """
     from experiments.parallel import default_workers, run_parallel
 
+    if not config.targets:  # config.json names the targets file used
+        config = replace(config, targets=str(targets_file(config)))
+    ts = target_set(config)
     factory = plant_factory or plant_factory_for(config)
     if workers is not None and (int(workers) != workers or workers < 1):
         raise ValueError(f"workers: need an integer >= 1, got {workers!r}")
@@ -650,7 +682,13 @@ def run_experiment(
             if grid is None and grid_file.is_file():
                 grid = GridSpec.from_dict(json.loads(grid_file.read_text()))
     if grid is None:
-        grid = default_grid(config, factory)
+        grid = ts.grid
+    reach = reachability(target_grid(grid), seed=config.seed, checked=ts if np.allclose(target_grid(grid), ts.targets, atol=1e-8) else None)
+    if reach["count"]:
+        import sys
+
+        print(f"warning: {reach['count']} of {len(target_grid(grid))} targets are farther than {reach['threshold_m']} m from the "
+              f"plant's surveyed reach (unreachable_targets in results.json)", file=sys.stderr)
     if out is not None:
         out = Path(out)
         atomic_write_json(out / "config.json", _config_json(config))
@@ -662,13 +700,45 @@ def run_experiment(
         raise ValueError("workers: the plant factory or progress callback cannot be sent to worker processes; use workers=1")
     results = run_parallel(run_trial, tasks, workers=min(int(workers), max(1, config.trials)))
     if out is not None:
-        doc = {"trials": [r.to_json() for r in results], "summary": summarise(results)}
+        doc = {"trials": [r.to_json() for r in results], "summary": summarise(results), "unreachable_targets": reach}
         atomic_write_json(out / "results.json", doc)
         atomic_write_text(out / "table.txt", table(results) + "\n")
         plot_curves(results, out / "curves.png")
         plot_histograms(results, out / "histograms.png")
         plot_samples(results[0], target_grid(grid), out / "samples.png")
     return results, grid
+
+
+def reachability(targets: NDArray[np.float64], seed: int = 0, n: int = 1_000_000, threshold: float = 0.005,
+                 checked: TargetSet | None = None) -> dict[str, Any]:
+    """The ``unreachable_targets`` entry of results.json: targets (N, 3) [m] farther than ``threshold``
+    from every position of a CC survey of the packaged ranges (n postures plus a local survey around
+    each target, as ``bha targets build`` does). Count 0 when all are reachable; never silent.
+
+    ``checked``: a target set whose file records its nearest-survey distances (``bha targets build``)
+    against the same ranges as the packaged ones: its record is used instead of a new survey.
+    """
+    from experiments.targets import nearest_distance, refine, survey
+
+    if checked is not None:
+        rec = checked.meta.get("reach", {}).get("targets_nearest_survey_m", {})
+        same = checked.meta.get("survey", {}).get("ranges_source") == _packaged_ranges_source()
+        if same and "max" in rec and rec["max"] <= threshold:
+            return {"count": 0, "indices": [], "threshold_m": threshold, "max_distance_m": float(rec["max"]),
+                    "survey": f"recorded in {checked.source} ({checked.meta['survey']['postures_with_local_surveys']} postures)"}
+    rng = np.random.default_rng(seed)
+    q, x = survey("cc", n, rng)
+    rq, rx = refine(targets, q, x, rng)
+    d = nearest_distance(targets, np.concatenate([x, rx]))
+    bad = np.flatnonzero(d > threshold)
+    return {"count": int(bad.size), "indices": bad.tolist(), "threshold_m": threshold, "max_distance_m": float(d.max()),
+            "survey": f"{n} CC postures + {len(rx)} local (experiments.babble.reachability)"}
+
+
+def _packaged_ranges_source() -> str:
+    from bha_twin.ranges import ActuationRanges
+
+    return ActuationRanges.load().source
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -691,7 +761,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--alpha", type=float, nargs="+", default=[FeedbackConfig().alpha],
         help="feedback gain (paper 0.02); further values are measured side by side (feedback_by_alpha)",
     )
-    parser.add_argument("--heldout", type=int, default=None, help="held-out random targets (default 500, quick 100)")
+    parser.add_argument("--heldout", type=int, default=None, help="points of each held-out set (inside, outside) evaluated (default 1000, quick 100)")
+    parser.add_argument("--targets", type=Path, default=None, help="targets file (X* and held-out sets; default the packaged models/targets.json, `bha targets build`)")
     parser.add_argument("--grid", type=Path, default=None, help="grid.json to use instead of deriving the grid from the plant")
     parser.add_argument("--write-grid", type=Path, default=None, help="only derive the grid from the plant, write it to this file and exit")
     parser.add_argument("--rate", type=float, default=BabblingConfig().rate, help="learning rate eta (Table II 0.05)")
@@ -709,7 +780,8 @@ def config_from_args(args: argparse.Namespace) -> TrialConfig:
         seed=args.seed,
         trials=args.trials if args.trials is not None else (1 if quick else 3),
         feedback=bool(args.feedback),
-        heldout=args.heldout if args.heldout is not None else (100 if quick else 500),
+        heldout=args.heldout if args.heldout is not None else (100 if quick else 1000),
+        targets=str(args.targets) if args.targets is not None else "",
         grid_samples=20_000 if quick else 100_000,
         sample_rate_hz=args.rate_hz,
         babbling=replace(BabblingConfig(), rate=args.rate, max_weight=args.max_weight, rate_half_life=args.rate_half_life),
@@ -721,7 +793,7 @@ def config_from_args(args: argparse.Namespace) -> TrialConfig:
 def run(args: argparse.Namespace) -> int:
     config = config_from_args(args)
     if args.write_grid is not None:
-        spec = default_grid(config, plant_factory_for(config))
+        spec = derived_grid(config, plant_factory_for(config))
         atomic_write_json(args.write_grid, spec.to_dict())
         print(json.dumps(spec.to_dict()) if args.json else f"grid written to {args.write_grid}: {spec}")
         return 0
@@ -733,7 +805,7 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"--grid: cannot read a grid from {args.grid} ({exc})") from None
     results, _ = run_experiment(config, out=args.out, grid=grid, workers=args.workers, resume=bool(args.resume), bar=not args.json)
     if args.json:
-        print(json.dumps({"trials": [r.to_json() for r in results], "summary": summarise(results)}))
+        print(json.dumps(json.loads((args.out / "results.json").read_text())))
     else:
         print(table(results))
         print(f"results in {args.out}")

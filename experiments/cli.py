@@ -12,6 +12,7 @@ import sys
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "babble": ("experiments.babble", "run online goal babbling trials on a plant (Sec. III, IV-A)"),
+    "targets": ("experiments.targets", "build the target set X* and the held-out sets from a survey of the plant's reach (models/targets.json)"),
     "evaluate": ("experiments.evaluate", "evaluate a saved learner on Cartesian targets"),
     "validate": ("experiments.validate", "check a plant against the paper (fig3, table1, settling, ...)"),
     "bench": ("experiments.bench", "speed benchmarks (cc, twin, learner, trial)"),
