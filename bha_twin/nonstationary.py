@@ -97,19 +97,57 @@ class ShrinkingRanges:
         return scale
 
 
+DRIFT_UNITS = ("range", "m")  # how o and s of eq. (11) are read, see SensorDrift
+
+
 @dataclass(frozen=True)
 class SensorDrift:
-    """Sec. V-C: d(q) = (1 + beta diag(s)) q + beta o, beta 0 -> 1; s, o ~ N(0, 0.05^2) per trial."""
+    """Sec. V-C, eq. (11): d(q) = (1 + beta diag(s)) q + beta o, beta 0 -> 1; s, o ~ N(0, 0.05^2) per trial.
 
-    gain: NDArray[np.float64]  # s (9,) [-]
-    offset: NDArray[np.float64]  # o (9,) [m]
+    The paper does not give the units of q in eq. (11). Two readings (``units``):
+
+    * ``"range"`` (default): q in each bellow's range coordinates q~ = (q - lo) / (hi - lo), so o is
+      a fraction of the bellow's range and s scales the position within it. In metres:
+      d(q) = q + beta [s (q - lo) + o (hi - lo)], i.e. gain s and offset o (hi - lo) - s lo.
+      This reading gives the paper's 8-10 cm at T with learning off (learning/README.md).
+    * ``"m"``: q in metres, o ~ N(0, (5 cm)^2) on ~20 cm bellows with ~8 cm ranges; learning off
+      then reaches ~30 cm, about 3x the paper's.
+
+    Attributes:
+        gain: (9,) the PlantCondition gain [-] at beta = 1.
+        offset: (9,) the PlantCondition offset [m] at beta = 1.
+        s, o: (9,) the drawn eq. (11) parameters in ``units``.
+    """
+
+    gain: NDArray[np.float64]
+    offset: NDArray[np.float64]
     ramp: Ramp = Ramp()
+    s: NDArray[np.float64] | None = None
+    o: NDArray[np.float64] | None = None
+    units: str = "m"
 
     @classmethod
-    def from_seed(cls, seed: int, std: float = 0.05, ramp: Ramp = Ramp()) -> "SensorDrift":
-        """Draw s and o for one trial; std 0.05 for both, [paper] Sec. V-C."""
+    def from_seed(cls, seed: int, std: float = 0.05, ramp: Ramp = Ramp(), units: str = "range",
+                  bounds: tuple[ArrayLike, ArrayLike] | None = None) -> "SensorDrift":
+        """Draw s and o for one trial; std 0.05 for both, [paper] Sec. V-C.
+
+        Args:
+            units: "range" (default) or "m", see the class docstring.
+            bounds: (lo, hi) per-bellow range bounds (9,) [m] for ``units="range"`` (default: the
+                packaged ranges, ``ActuationRanges.load().bounds()``).
+        """
+        if units not in DRIFT_UNITS:
+            raise ValueError(f"units: choose one of {', '.join(DRIFT_UNITS)}, got {units!r}")
         rng = np.random.default_rng(seed)
-        return cls(gain=rng.normal(0.0, std, N_BELLOWS), offset=rng.normal(0.0, std, N_BELLOWS), ramp=ramp)
+        s, o = rng.normal(0.0, std, N_BELLOWS), rng.normal(0.0, std, N_BELLOWS)
+        if units == "m":
+            return cls(gain=s, offset=o, ramp=ramp, s=s, o=o, units=units)
+        if bounds is None:
+            from bha_twin.ranges import ActuationRanges
+
+            bounds = ActuationRanges.load().bounds()
+        lo, hi = (as_array(v, "bounds", N_BELLOWS) for v in bounds)
+        return cls(gain=s, offset=o * (hi - lo) - s * lo, ramp=ramp, s=s, o=o, units=units)
 
 
 @dataclass(frozen=True)

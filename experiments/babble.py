@@ -768,6 +768,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rate", type=float, default=BabblingConfig().rate, help="learning rate eta (Table II 0.05)")
     parser.add_argument("--max-weight", type=float, default=None, help="option beyond the paper: clip w_t (default off)")
     parser.add_argument("--rate-half-life", type=float, default=None, help="option beyond the paper: halve eta every N samples (default off)")
+    parser.add_argument("--regressor", choices=("llm", "rls"), default="llm",
+                        help="inverse estimate: llm = the paper's local-linear map with gradient steps (default); "
+                        "rls = the same map, each local model fitted by recursive least squares (learning.rls)")
+    parser.add_argument("--rls-forgetting", type=float, default=BabblingConfig().rls_forgetting, help="rls: forgetting factor beta per fully responsible sample")
+    parser.add_argument("--rls-prior", type=float, default=BabblingConfig().rls_prior, help="rls: initial inverse covariance P = prior I")
     parser.add_argument("--quick", action="store_true", help="short run for tests: 3000 samples, 1 trial, eval every 1000")
 
 
@@ -784,7 +789,8 @@ def config_from_args(args: argparse.Namespace) -> TrialConfig:
         targets=str(args.targets) if args.targets is not None else "",
         grid_samples=20_000 if quick else 100_000,
         sample_rate_hz=args.rate_hz,
-        babbling=replace(BabblingConfig(), rate=args.rate, max_weight=args.max_weight, rate_half_life=args.rate_half_life),
+        babbling=replace(BabblingConfig(), rate=args.rate, max_weight=args.max_weight, rate_half_life=args.rate_half_life,
+                         regressor=args.regressor, rls_forgetting=args.rls_forgetting, rls_prior=args.rls_prior),
         feedback_config=replace(FeedbackConfig(), alpha=args.alpha[0]),
         feedback_alphas=tuple(args.alpha[1:]),
     )

@@ -62,6 +62,7 @@ class NonstationaryConfig:
     settle_s: float = 20.0  # evaluation hold [s], [paper] IV-A
     grid_samples: int = 100_000  # random commands deriving the grid (experiments.babble.grid_for_plant)
     growth_step: float = 0.005  # gamma quantisation of the twin's scaled models [1]
+    drift_units: str = "range"  # reading of eq. (11)'s o, s: "range" (fractions of each bellow's range) or "m" (bha_twin.nonstationary.SensorDrift)
     workers: int | None = None  # processes (None = all cores)
     babbling: BabblingConfig = field(default_factory=BabblingConfig)
 
@@ -78,6 +79,10 @@ class NonstationaryConfig:
             raise ValueError(f"onset: need onset < samples, got {self.onset} >= {self.samples}")
         if self.onset % self.eval_every:
             raise ValueError(f"eval_every: must divide onset ({self.onset}) so that T_s is evaluated, got {self.eval_every}")
+        from bha_twin.nonstationary import DRIFT_UNITS
+
+        if self.drift_units not in DRIFT_UNITS:
+            raise ValueError(f"drift_units: choose one of {', '.join(DRIFT_UNITS)}, got {self.drift_units!r}")
         if not (np.isfinite(self.settle_s) and self.settle_s >= 0):
             raise ValueError(f"settle_s: need a finite value >= 0 s, got {self.settle_s}")
 
@@ -88,7 +93,7 @@ class NonstationaryConfig:
             return Nonstationarity(shrinking=ShrinkingRanges(ramp=ramp))
         if self.experiment == "fig10b":
             drift_seed = int(np.random.SeedSequence([trial_seed, 10_2]).generate_state(1)[0])
-            return Nonstationarity(drift=SensorDrift.from_seed(drift_seed, ramp=ramp))
+            return Nonstationarity(drift=SensorDrift.from_seed(drift_seed, ramp=ramp, units=self.drift_units))
         return Nonstationarity(growth=Growth(ramp=ramp))
 
     def eval_points(self) -> list[int]:

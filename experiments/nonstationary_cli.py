@@ -47,6 +47,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="master seed (trial seeds: experiments.parallel.trial_seeds)")
     parser.add_argument("--workers", type=int, default=None, help="parallel trial processes (default: all cores)")
     parser.add_argument("--quick", action="store_true", help="short run for tests")
+    parser.add_argument("--drift-units", choices=("range", "m"), default="range",
+                        help="fig10b: eq. (11)'s o, s as fractions of each bellow's range (default; the paper's 8-10 cm) or in metres")
     parser.add_argument("--out", type=Path, default=None, help="results folder (default results/nonstationary/NAME)")
     parser.add_argument("--json", action="store_true", help="print the metrics as JSON")
     parser.add_argument("--report-only", action="store_true", help="only rebuild DIR/report.md from DIR/cc and DIR/twin")
@@ -55,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _config(args: argparse.Namespace, plant: str):
-    extra = {"seed": args.seed, "workers": args.workers}
+    extra = {"seed": args.seed, "workers": args.workers, "drift_units": args.drift_units}
     if args.quick:
         extra["grid_samples"] = 20_000
     if args.trials is not None:

@@ -138,7 +138,7 @@ def build(plant: str = "twin", n_survey: int = 1_000_000, n_heldout: int = 1000,
         q, x = np.concatenate([q, rq]), np.concatenate([x, rx])
     inside = _reachable_sample(cand, x, n_heldout, max_distance, rng)
     d_out = distance_outside(x, spec)
-    band = x[(d_out > 0) & (d_out <= OUTSIDE_BAND)]
+    band = x[(d_out > 1e-6) & (d_out <= OUTSIDE_BAND)]  # strictly outside, also after rounding to 1 nm
     outside = band[rng.choice(len(band), size=n_heldout, replace=False)]
     ranges = _cc().ranges
     d_in = nearest_distance(inside, x)

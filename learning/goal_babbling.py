@@ -25,7 +25,7 @@ from typing import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from learning.llm import LocalLinearMap
+from learning.regressor import Regressor
 from learning.paths import GOAL, Exploration
 from learning.perturbation import Perturbation
 from learning.plant import Observation, Plant
@@ -54,6 +54,11 @@ class BabblingConfig:
     # nonstationarity (Sec. V) for less end-of-run fluctuation.
     rate_half_life: float | None = None
     rate_floor: float = 0.0
+    # Regressor of g (learning.regressor; "llm" = paper: gradient step of Sec. III-D; "rls" = the same
+    # local-linear map, each local model fitted by recursive least squares, learning.rls).
+    regressor: str = "llm"
+    rls_forgetting: float = 0.999  # beta of learning.rls [-] per fully responsible sample
+    rls_prior: float = 1.0  # initial P_k = prior I of learning.rls
 
     def __post_init__(self) -> None:
         for name in ("delta_psi", "delta_q", "radius", "rate"):
@@ -72,6 +77,21 @@ class BabblingConfig:
             raise ValueError(f"rate_half_life: need None or a finite number of samples > 0, got {self.rate_half_life!r}")
         if not (math.isfinite(self.rate_floor) and self.rate_floor >= 0):
             raise ValueError(f"rate_floor: need a finite value >= 0, got {self.rate_floor!r}")
+        from learning.regressor import REGRESSORS
+
+        if self.regressor not in REGRESSORS:
+            raise ValueError(f"regressor: unknown kind {self.regressor!r}; choose one of {', '.join(REGRESSORS)}")
+        if not (math.isfinite(self.rls_forgetting) and 0.0 < self.rls_forgetting <= 1.0):
+            raise ValueError(f"rls_forgetting: need 0 < beta <= 1, got {self.rls_forgetting!r}")
+        if not (math.isfinite(self.rls_prior) and self.rls_prior > 0):
+            raise ValueError(f"rls_prior: need a finite value > 0, got {self.rls_prior!r}")
+
+    def make_regressor(self, center: ArrayLike, offset: ArrayLike) -> "Regressor":
+        """The configured inverse estimate, constant ``offset`` with its first local model at ``center``."""
+        from learning.regressor import make_regressor
+
+        options = {"forgetting": self.rls_forgetting, "prior": self.rls_prior} if self.regressor == "rls" else {}
+        return make_regressor(self.regressor, center, offset, self.radius, **options)
 
     def rate_at(self, t: int) -> float:
         """Learning rate of sample t: eta (paper), or the optional schedule."""
@@ -130,7 +150,7 @@ class GoalBabbler:
         obs = plant.reset()
         self.q_home = np.asarray(plant.q_home, dtype=np.float64).copy()
         self.psi_home = psi_point(obs.x)
-        self.llm = LocalLinearMap(self.psi_home, self.q_home, radius=config.radius)
+        self.llm = config.make_regressor(self.psi_home, self.q_home)  # the inverse estimate g (learning.regressor)
         self.exploration = Exploration(
             targets_psi, self.psi_home, self.q_home, config.delta_psi, config.delta_q, config.p_home, rng_path
         )
