@@ -2,10 +2,12 @@
 
 * updates_per_s: predict + update pairs per second of the local-linear map (Sec. III-D) with a
   realistic number of prototypes (~the size after a 90 000-sample CC trial), inputs spread over the
-  workspace, no insertions during the timing. Target >= 20 000 /s.
+  workspace, no insertions during the timing. Target (issue 10) >= 40 000 /s.
 * cc_trial_s: one complete 90 000-sample goal-babbling trial on the CC plant with Table II
-  parameters, grid derivation, 11 grid evaluations, 500 held-out targets and the feedback
-  protocol (``experiments.babble.run_trial``). Target <= 20 s on one core.
+  parameters, the packaged target set (models/targets.json; its survey is not part of a trial),
+  11 grid evaluations, 500 points of each held-out set and the feedback protocol on the grid and on
+  both held-out sets (``experiments.babble.run_trial``), after the modules are imported.
+  Target (issue 10) <= 5 s on one core.
 * cc_trial_plant_s: the part of cc_trial_s spent inside the plant's step/settle calls (the rest
   is the learner, exploration and bookkeeping); cc_plant_step_us: mean time per plant.step.
 """
@@ -101,7 +103,8 @@ def bench_cc_trial(samples: int = 90_000) -> dict[str, float]:
         timed.append(_TimedPlant(make_plant("cc", seed=seed)))
         return timed[-1]
 
-    cfg = TrialConfig(plant="cc", samples=samples, trials=1)
+    cfg = TrialConfig(plant="cc", samples=samples, trials=1, heldout=500)
+    make_plant("cc")  # imports (scipy, the range data) are paid once per process, not per trial
     t0 = time.perf_counter()
     res = run_trial(cfg, factory, 0)
     wall = time.perf_counter() - t0

@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from learning.evaluation import Reached, _targets
 from learning.llm import LocalLinearMap
 from learning.plant import Plant
-from learning.workspace import psi
+from learning.workspace import psi, psi_inverse
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,9 @@ class FeedbackConfig:
     divergence_factor: float = 2.0  # error growth (x initial) that counts as divergence
     divergence_floor: float = 0.01  # [m] initial error below this is taken as this (tiny errors)
     max_shift: float = 0.2  # [m] largest admissible ||x^* - x*||
+    # Where the integrator acts: "cartesian" (paper: x^_t = x^_{t-1} + alpha e_{t-1}, q* = g(psi(x^))) or
+    # "psi" (psi^_t = psi^_{t-1} + alpha (psi(x*) - psi(x_{t-1})), q* = g(psi^)), a diagnosis option.
+    space: str = "cartesian"
 
     def __post_init__(self) -> None:
         for name in ("feedforward_s", "feedback_s"):
@@ -58,6 +61,8 @@ class FeedbackConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{name}: need a finite value > 0, got {v!r}")
+        if self.space not in ("cartesian", "psi"):
+            raise ValueError(f"space: choose cartesian or psi, got {self.space!r}")
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -78,6 +83,13 @@ class FeedbackResult:
     feedforward: Reached
     diverged: NDArray[np.bool_]
     steps: int
+
+
+def _shift(x_hat: NDArray[np.float64], x_star: NDArray[np.float64], x: NDArray[np.float64], config: FeedbackConfig) -> NDArray[np.float64]:
+    """One integrator step of the virtual target (..., 3) [m]: in Cartesian space (paper) or in psi."""
+    if config.space == "cartesian":
+        return x_hat + config.alpha * (x_star - x)
+    return psi_inverse(psi(x_hat) + config.alpha * (psi(x_star) - psi(x)))
 
 
 def feedback_steps(config: FeedbackConfig, sample_period: float) -> int:
@@ -130,7 +142,7 @@ def run_feedback(
                 q_cmd = best_cmd
                 obs = plant.settle(best_cmd, seconds=(steps - t) * plant.sample_period)
                 break
-            x_hat = x_hat + config.alpha * e
+            x_hat = _shift(x_hat, xs[k], obs.x, config)
             q_cmd = learner.predict(psi(x_hat))
             obs = plant.step(q_cmd)
         out_x[k], out_q[k], out_qs[k] = obs.x, obs.q, q_cmd
@@ -164,7 +176,7 @@ def _run_batch(learner: LocalLinearMap, plant: Plant, xs: NDArray[np.float64], c
             q[bad], x[bad] = qb, xb
         if not active.any():
             break
-        x_hat[active] = x_hat[active] + config.alpha * e[active]
+        x_hat[active] = _shift(x_hat[active], xs[active], x[active], config)
         q_cmd[active] = learner.predict(psi(x_hat[active]))
         qa, xa, _ = plant.settle_many(q_cmd[active], plant.sample_period)  # type: ignore[attr-defined]
         q[active], x[active] = qa, xa

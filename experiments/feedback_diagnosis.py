@@ -1,0 +1,81 @@
+"""Why the failure correlation C stays high after the paper's feedback protocol on the CC plant.
+
+``python -m experiments.feedback_diagnosis --learner results/.../trial_0_seed0.npz [--json]``
+
+One learned map, the paper's protocol (5 s feedforward, then 15 s at 5 Hz, alpha = 0.02, Sec. IV-C)
+on the K = 120 targets of the targets file, and variants that each change one thing:
+
+* ``unreachable``: the grid's outer layer 2 cm beyond the file's (targets outside the reach);
+* ``noise``: the CC plant with robot-like sensor noise (1 mm lengths, 2 mm effector, Sec. II-B),
+  so that residuals are no longer deterministic;
+* ``alpha_0.1``: gain 0.1 (the integrator's leftover (1 - alpha)^75: 22 % -> 0.04 %);
+* ``feedback_60s``: the same gain for 60 s instead of 15 s;
+* ``psi_space``: the integrator acting on psi instead of x (learning.feedback ``space``).
+
+Each row: feedforward and feedback mean / median [m] and C (eq. 10) after feedback, and the share of
+targets whose last command is outside Q (saturated).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from learning.feedback import FeedbackConfig, run_feedback
+from learning.llm import LocalLinearMap
+from learning.metrics import performance
+from learning.targets import load_targets
+from learning.workspace import GridSpec, grid_layer, target_grid
+
+
+def _row(learner, plant, X, central, cfg: FeedbackConfig) -> dict[str, Any]:
+    fb = run_feedback(learner, plant, X, cfg, batch=True)
+    pf = performance(fb.reached.x_star, fb.reached.x, fb.reached.q_star, fb.reached.q, central)
+    ff = performance(fb.feedforward.x_star, fb.feedforward.x, fb.feedforward.q_star, fb.feedforward.q, central)
+    sat = np.abs(plant.ranges.project(fb.reached.q_star) - fb.reached.q_star).max(axis=1) > 1e-9
+    return {"feedforward_mean_m": ff.mean, "feedforward_C": ff.failure_corr, "mean_m": pf.mean, "median_m": pf.median,
+            "C": pf.failure_corr, "saturated_fraction": float(sat.mean()), "diverged": int(fb.diverged.sum())}
+
+
+def diagnose(learner_path: Path, targets: Path | None = None) -> dict[str, dict[str, Any]]:
+    from bha_twin.cc_plant import CCPlant
+    from experiments.targets import targets_path
+
+    g = LocalLinearMap.load(learner_path)
+    ts = load_targets(targets or targets_path())
+    central = grid_layer(ts.grid) == 1
+    paper = FeedbackConfig()
+    wide = GridSpec(radii=(ts.grid.radii[0], ts.grid.radii[1], ts.grid.radii[2] + 0.02), polar=ts.grid.polar)
+    return {
+        "paper": _row(g, CCPlant(), ts.targets, central, paper),
+        "unreachable": _row(g, CCPlant(), target_grid(wide), central, paper),
+        "noise": _row(g, CCPlant(q_noise_std=0.001, x_noise_std=0.002, seed=1), ts.targets, central, paper),
+        "alpha_0.1": _row(g, CCPlant(), ts.targets, central, replace(paper, alpha=0.1)),
+        "feedback_60s": _row(g, CCPlant(), ts.targets, central, replace(paper, feedback_s=60.0)),
+        "psi_space": _row(g, CCPlant(), ts.targets, central, replace(paper, space="psi")),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--learner", type=Path, required=True, help="learner npz of a bha babble trial")
+    parser.add_argument("--targets", type=Path, default=None, help="targets file (default: the packaged one)")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args(argv)
+    rows = diagnose(args.learner, args.targets)
+    if args.json:
+        print(json.dumps(rows))
+    else:
+        print(f"{'variant':14s} ff mean  fb mean  median    C    saturated diverged")
+        for k, r in rows.items():
+            print(f"{k:14s} {r['feedforward_mean_m'] * 100:6.2f}  {r['mean_m'] * 100:6.2f}  {r['median_m'] * 100:6.2f}  {r['C']:5.2f}  {r['saturated_fraction']:6.2f}  {r['diverged']:4d}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
