@@ -25,6 +25,7 @@ import json
 import re
 import time
 from dataclasses import asdict, dataclass, field, replace
+from functools import partial
 from pathlib import Path
 from typing import Any, Callable
 
@@ -62,6 +63,7 @@ class NonstationaryConfig:
     settle_s: float = 20.0  # evaluation hold [s], [paper] IV-A
     grid_samples: int = 100_000  # random commands deriving the grid (experiments.babble.grid_for_plant)
     growth_step: float = 0.005  # gamma quantisation of the twin's scaled models [1]
+    targets: str = ""  # targets file of X* (learning.targets; "" = the packaged models/targets.json, named in config.json)
     drift_units: str = "range"  # reading of eq. (11)'s o, s: "range" (fractions of each bellow's range) or "m" (bha_twin.nonstationary.SensorDrift)
     workers: int | None = None  # processes (None = all cores)
     babbling: BabblingConfig = field(default_factory=BabblingConfig)
@@ -136,7 +138,7 @@ def default_grid(config: NonstationaryConfig) -> GridSpec:
     """The grid of experiments.babble.default_grid (from the stationary CC plant, first trial seed)."""
     from experiments.babble import TrialConfig, default_grid as babble_grid, default_plant_factory
 
-    tc = TrialConfig(plant="cc", seed=config.seed, grid_samples=config.grid_samples)
+    tc = TrialConfig(plant="cc", seed=config.seed, grid_samples=config.grid_samples, targets=config.targets)
     return babble_grid(tc, default_plant_factory("cc"))
 
 
@@ -158,8 +160,10 @@ def learning_off_branch(babbler: GoalBabbler) -> GoalBabbler:
     return off
 
 
-def run_trial(config: NonstationaryConfig, index: int, seed: int, grid: dict[str, Any], progress: bool = False) -> dict[str, Any]:
+def run_trial(config: NonstationaryConfig, index: int, seed: int, grid: dict[str, Any], progress: bool | Callable[[str], None] = False) -> dict[str, Any]:
     """One trial (module-level for experiments.parallel): curves of both branches, JSON-ready.
+
+    ``progress``: True prints a line per evaluation of each branch, a callable receives those lines.
 
     Returns a dict with ``samples`` (E,), ``gamma`` (E,), and per branch ``on``/``off``: ``mean``,
     ``median``, ``max`` (E,) [m, normalised by 1/gamma] and ``errors`` (E, K) (``off`` before T_s is
@@ -196,8 +200,9 @@ def run_trial(config: NonstationaryConfig, index: int, seed: int, grid: dict[str
         c["errors"].append(e)
         c["failure_corr"].append(float(pf.failure_corr) if np.isfinite(pf.failure_corr) else float("nan"))
         if progress:
-            print(f"{config.experiment} {config.plant} trial {index} seed {seed} {name} t={t}: mean {e.mean() * 100:.2f} cm, "
-                  f"median {np.median(e) * 100:.2f} cm, max {e.max() * 100:.2f} cm (gamma {g:.3f})", flush=True)
+            say = progress if callable(progress) else partial(print, flush=True)
+            say(f"{config.experiment} {config.plant} trial {index} seed {seed} {name} t={t}: mean {e.mean() * 100:.2f} cm, "
+                  f"median {np.median(e) * 100:.2f} cm, max {e.max() * 100:.2f} cm (gamma {g:.3f})")
 
     gamma_applied = gamma0
     for t in range(config.samples + 1):
@@ -382,11 +387,15 @@ def report_md(experiment: str, runs: dict[str, tuple[NonstationaryConfig, list[d
 
 
 def run_experiment(
-    config: NonstationaryConfig, out: Path | None = None, grid: GridSpec | None = None, progress: bool = False
+    config: NonstationaryConfig, out: Path | None = None, grid: GridSpec | None = None, progress: bool | Callable[[str], None] = False
 ) -> tuple[list[dict], dict[str, Any] | None]:
     """All trials of ``config`` in parallel (explicit per-trial seeds); writes ``out`` if given."""
     from experiments.parallel import run_parallel, trial_seeds
 
+    if not config.targets:  # config.json names the targets file used
+        from experiments.babble import TrialConfig, targets_file
+
+        config = replace(config, targets=str(targets_file(TrialConfig())))
     grid = grid or default_grid(config)
     seeds = trial_seeds(config.seed, config.trials)
     ckpt = None
@@ -400,7 +409,7 @@ def run_experiment(
     return trials, metrics
 
 
-def _run_and_save(config: NonstationaryConfig, index: int, seed: int, grid: dict[str, Any], progress: bool, folder: str | None) -> dict[str, Any]:
+def _run_and_save(config: NonstationaryConfig, index: int, seed: int, grid: dict[str, Any], progress: bool | Callable[[str], None], folder: str | None) -> dict[str, Any]:
     """:func:`run_trial`, and the trial written to ``folder``/trial_<index>.json as soon as it ends."""
     res = run_trial(config, index, seed, grid, progress)
     if folder is not None:

@@ -184,13 +184,28 @@ def describe(ts: TargetSet) -> dict[str, Any]:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from experiments import cli_checks as c
+
     parser.add_argument("action", choices=("build", "show"), help="build: survey the reach and write the targets file; show: print its summary")
     parser.add_argument("--plant", default="twin", choices=("cc", "twin"), help="whose reach (twin: the CC map over the twin-measured ranges)")
-    parser.add_argument("--survey", type=int, default=1_000_000, help="surveyed postures (default 10^6)")
-    parser.add_argument("--heldout", type=int, default=1000, help="points per held-out set (default 1000)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the survey and the held-out draws")
-    parser.add_argument("--out", type=Path, default=None, help="targets file (default: the packaged models/targets.json)")
+    parser.add_argument("--survey", type=c.positive_int, default=1_000_000, help="surveyed postures (default 10^6)")
+    parser.add_argument("--heldout", type=c.positive_int, default=1000, help="points per held-out set (default 1000)")
+    parser.add_argument("--seed", type=c.seed, default=0, help="seed of the survey and the held-out draws")
+    parser.add_argument("--out", type=c.output_file, default=None, help="targets file (default: the packaged models/targets.json)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def check(args: argparse.Namespace) -> None:
+    """`show` reads a targets file: it must be one (ValueError naming it); `build` needs the ranges."""
+    from experiments import cli_checks as c
+
+    if args.action == "show":
+        try:
+            c.check_targets_json(args.out or targets_path())
+        except ValueError as exc:
+            raise ValueError(f"--out: {exc}") from None
+    else:
+        c.check_ranges()
 
 
 def run(args: argparse.Namespace) -> int:
