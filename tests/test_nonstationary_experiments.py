@@ -119,3 +119,25 @@ def test_trials_recovered_from_the_progress_log(grid, tmp_path: Path, capsys) ->
     assert t["samples"] == r["samples"] and t["seed"] == 9
     np.testing.assert_allclose(t["off"]["max"], r["off"]["max"], atol=6e-5)  # printed with 2 decimals in cm
     np.testing.assert_allclose(t["on"]["median"], r["on"]["median"], atol=6e-5)
+
+
+def test_cli_targets_file_sets_the_grid_and_is_named_in_config(tmp_path: Path, capsys) -> None:
+    """`bha nonstationary --targets FILE` evaluates on that file's X* (like `bha babble --targets`)."""
+    from experiments.targets import targets_path
+    from learning.targets import load_targets
+    from learning.workspace import GridSpec
+
+    doc = json.loads(targets_path().read_text())
+    spec = GridSpec(tuple(r - 0.01 for r in doc["grid"]["radii"]), tuple(doc["grid"]["polar"]))  # 1 cm further in
+    path = tmp_path / "inner.json"
+    path.write_text(json.dumps({**doc, "grid": spec.to_dict(), "targets": target_grid(spec).tolist()}))
+    out = tmp_path / "run"
+    assert cli_main(["nonstationary", "fig10b", "--plant", "cc", "--samples", "200", "--trials", "1", "--out", str(out),
+                     "--json", "--workers", "1", "--targets", str(path)]) == 0
+    capsys.readouterr()
+    used = GridSpec.from_dict(json.loads((out / "cc" / "grid.json").read_text()))
+    np.testing.assert_allclose(target_grid(used), load_targets(path).targets, atol=1e-9)
+    assert json.loads((out / "cc" / "config.json").read_text())["targets"] == str(path)
+    assert cli_main(["nonstationary", "fig10b", "--plant", "cc", "--samples", "200", "--trials", "1", "--out", str(tmp_path / "default"),
+                     "--json", "--workers", "1"]) == 0
+    assert json.loads((tmp_path / "default" / "cc" / "config.json").read_text())["targets"] == str(targets_path())
