@@ -21,6 +21,8 @@ from bha_twin.nonstationary import IDENTITY, PlantCondition
 from bha_twin.ranges import ActuationRanges
 from learning.plant import Observation
 
+_sum = np.add.reduce  # ndarray.sum without its Python wrapper (the per-sample hot path)
+
 
 @dataclass(frozen=True)
 class CCState:
@@ -122,16 +124,23 @@ class CCPlant:
         return q_meas, x_meas, q, saturated
 
     def _single(self, q_star: ArrayLike, dt: float) -> Observation:
-        if not (isinstance(q_star, np.ndarray) and q_star.dtype == np.float64):
+        if not (type(q_star) is np.ndarray and q_star.dtype == np.float64):
             q_star = as_array(q_star, "q_star", N_BELLOWS)
         if q_star.shape != (N_BELLOWS,):
             raise ValueError(f"q_star: expected shape ({N_BELLOWS},), got {q_star.shape}")
-        if not math.isfinite(float(q_star.sum())):  # one cheap test per sample; as_array names the entry
+        if not math.isfinite(_sum(q_star)):  # one cheap test per sample; as_array names the entry
             as_array(q_star, "q_star", N_BELLOWS)
-        q, x, q_true, sat = self._observe(q_star)
+        if self._drifting or self.q_noise_std > 0 or self.x_noise_std > 0:
+            q, x, q_true, sat = self._observe(q_star)
+        else:  # the stationary, noise-free plant of a learning loop: _observe's 1-D path, inlined
+            q_true = self.ranges.project_one(q_star)
+            sat = q_true is not q_star  # outside some hull by more than its 1e-12 m tolerance
+            if not sat:
+                q_true = q_star.copy()
+            q, x = q_true, forward_one(q_true, self.geometry)
         self.t += dt
         self.q_true = q_true
-        return Observation(q=q, x=x, t=self.t, saturated=bool(sat), extra={"q_true": q_true, "q_star": q_star})
+        return Observation(q=q, x=x, t=self.t, saturated=sat, extra={"q_true": q_true, "q_star": q_star})
 
     def reset(self) -> Observation:
         """Back to the home posture at t = 0."""

@@ -150,7 +150,8 @@ class GoalBabbler:
         obs = plant.reset()
         self.q_home = np.asarray(plant.q_home, dtype=np.float64).copy()
         self.psi_home = psi_point(obs.x)
-        self.llm = config.make_regressor(self.psi_home, self.q_home)  # the inverse estimate g (learning.regressor)
+        self._llm = config.make_regressor(self.psi_home, self.q_home)  # the inverse estimate g (learning.regressor)
+        self._pending: tuple | None = None  # the last sample's update, applied with the next prediction (see llm)
         self.exploration = Exploration(
             targets_psi, self.psi_home, self.q_home, config.delta_psi, config.delta_q, config.p_home, rng_path
         )
@@ -172,15 +173,39 @@ class GoalBabbler:
         self._prev_psi = self.psi_home
         self._prev_q = np.asarray(obs.q, dtype=np.float64)
 
+    @property
+    def llm(self) -> "Regressor":
+        """The inverse estimate g, with every sample so far learned (a pending update is applied first)."""
+        self._apply_pending()
+        return self._llm
+
+    def _apply_pending(self) -> None:
+        if self._pending is not None:
+            pending, self._pending = self._pending, None
+            self._llm.update_unchecked(*pending)
+
+    @llm.setter
+    def llm(self, value: "Regressor") -> None:
+        self._llm, self._pending = value, None
+
     def step(self) -> Observation:
-        """One sample of goal babbling (eq. 3); returns the plant's observation."""
+        """One sample of goal babbling (eq. 3); returns the plant's observation.
+
+        The update on this sample's (psi_t, q_t) is applied at the start of the next step, in one pass
+        with the next prediction (``update_predict``), or whenever :attr:`llm` is read: the same
+        sequence of updates and predictions, so the same numbers (to round-off), at one pass over the
+        local models per sample instead of two.
+        """
         mode, v = self.exploration.next(self._prev_q_star)
         if mode == GOAL:
             target: NDArray[np.float64] | None = v
-            q_star = self.llm.predict_unchecked(v) + self.perturbation(v)
+            pending, self._pending = self._pending, None
+            g = self._llm.predict_unchecked(v) if pending is None else self._llm.update_predict(*pending, v)
+            q_star = g + self.perturbation(v)
         else:
             target = None
             q_star = v
+            self._apply_pending()
             self.stats.home_samples += 1
         obs = self.plant.step(q_star)
         self.perturbation.step()
@@ -191,7 +216,7 @@ class GoalBabbler:
             if self.config.max_weight is not None and w > self.config.max_weight:
                 w = self.config.max_weight
             rate = self.config.rate if self.config.rate_half_life is None else self.config.rate_at(self.t)
-            self.llm.update_unchecked(psi_t, q_t, w, rate)
+            self._pending = (psi_t, q_t, w, rate)
             self.stats.weight_sum += w
         self._prev_target = target
         self._prev_psi = psi_t
@@ -267,7 +292,8 @@ class GoalBabbler:
             raise ValueError(f"state: babbling config {st['config']} differs from this babbler's {self.config.to_dict()}")
         m = self.q_home.size
         stats = require(st["stats"], ("samples", "home_samples", "saturated", "weight_sum", "history_x"), "BabblingStats")
-        self.llm.load_state_dict(st["llm"])  # type: ignore[arg-type]
+        self._pending = None
+        self._llm.load_state_dict(st["llm"])  # type: ignore[arg-type]
         self.exploration.load_state_dict(st["exploration"])  # type: ignore[arg-type]
         self.perturbation.load_state_dict(st["perturbation"])  # type: ignore[arg-type]
         self.record_every = int(st["record_every"])  # type: ignore[arg-type]

@@ -54,10 +54,10 @@ class LocalLinearMap:
 
     Storage, laid out for the per-sample hot loop (where numpy's per-call cost, not the arithmetic,
     sets the price at ~100 prototypes, so every step is one call on long contiguous rows):
-    prototypes transposed, P^T (n_in, K); the local functions as one matrix A^T (n_out, K (n_in + 1))
-    whose columns k (n_in + 1) ... k (n_in + 1) + n_in hold [W_k, o_k]; then
-    g(psi) = A^T vec(r_k [z_k, 1]) is one matrix-vector product and a gradient step one rank-1
-    update.
+    prototypes transposed, P^T (n_in, K); the local functions as one matrix A^T (n_out, (n_in + 1) K)
+    whose column j K + k holds column j of [W_k, o_k] (component-major: the z_j coefficients of all
+    models, then all offsets); then g(psi) = A^T vec(rows) with rows (n_in + 1, K) = [r z^T; r] is one
+    matrix-vector product and a gradient step one rank-1 update.
 
     Args:
         center: (n_in,) first prototype p_1, e.g. psi(f(q_home)) (Sec. III-D).
@@ -89,34 +89,53 @@ class LocalLinearMap:
         (non-contiguous) loops cost ~4x contiguous ones, and re-allocating at each of the ~100
         insertions of a run costs nothing measurable."""
         self._PT = np.zeros((self.n_in, 0))  # p_k as columns
-        self._AT = np.zeros((self.n_out, 0))  # [W_k, o_k] as column blocks
+        self._AT = np.zeros((self.n_out, 0))  # [W_k, o_k], component-major columns
         self._minus_ones = -np.ones(self.n_in)
         self._set_size(0)
 
     def _set_size(self, k: int) -> None:
-        """Set the number of prototypes (the stored arrays must have it) and size the work buffers."""
+        """Set the number of prototypes (the stored arrays must have it) and size the work buffers.
+
+        The buffers hold two inputs (:meth:`update_predict`); one input uses the first row of each."""
         ni, w = self.n_in, self.n_in + 1
         self.size = k
         self._PTd = self._PT * self._inv_d  # p_k / d
-        self._zT = np.zeros((ni, k))  # work: z_k as columns
-        self._sq = np.zeros((ni, k))  # work: z_k^2
-        self._s = np.zeros(k)  # work: ||z_k||^2, then b_k, then r_k
-        self._Z = np.zeros((k, w))  # work: rows r_k [z_k, 1]
-        self._ZTz = self._Z.T[:ni]  # (n_in, k) view of the rows' z part
-        self._ZTr = self._Z[:, ni]  # (k,) view of the rows' r part
-        self._Zf = self._Z.reshape(k * w)
-        self._Zrow = self._Zf[None, :]  # (1, k (n_in + 1)) view of the rows
+        self._zT2 = np.zeros((2, ni, k))  # work: z_k as columns, per input
+        self._sq2 = np.zeros((2, ni, k))  # work: z_k^2
+        self._s2 = np.zeros((2, k))  # work: ||z_k||^2, then b_k
+        self._R2 = np.zeros((2, w, k))  # work: rows [r z^T; r] per input
+        self._R2f = self._R2.reshape(2, w * k)
+        self._zT, self._sq, self._s = self._zT2[0], self._sq2[0], self._s2[0]
+        self._Rz, self._Rr = self._R2[0, :ni], self._R2[0, ni]  # (n_in, K) r_k z_k, (K,) r_k: contiguous
+        self._Rf, self._Rrow = self._R2f[0], self._R2f[0:1]  # vec(rows) (w K,) and as a (1, w K) row
+        self._psi2 = np.zeros((2, ni, 1))  # work: the two inputs / d as columns
+        self._n2 = np.zeros((2, 1))  # work: the two soft-max normalisers, then their inverses
+        self._R2r = self._R2[:, ni]  # (2, K) r per input
+        self._R2r3 = self._R2r[:, None, :]  # the same as (2, 1, K), to scale z
+        self._R2z = self._R2[:, :ni]  # (2, n_in, K) r z per input
         self._T = np.zeros((self.n_out, k * w))  # work: the rank-1 gradient step
+
+    # Work buffers and views into them (made by _set_size). A copy or pickle must not carry them:
+    # copy.deepcopy copies every array on its own, so the views would no longer see their buffers.
+    _WORK = ("_PTd", "_zT2", "_sq2", "_s2", "_R2", "_R2f", "_zT", "_sq", "_s", "_Rz", "_Rr", "_Rf", "_Rrow",
+             "_psi2", "_n2", "_R2r", "_R2r3", "_R2z", "_T")
+
+    def __getstate__(self) -> dict[str, object]:
+        return {k: v for k, v in self.__dict__.items() if k not in self._WORK}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._set_size(self.size)
 
     def _blocks(self) -> NDArray[np.float64]:
         """(K, n_in + 1, n_out) blocks [W_k^T; o_k^T] (a copy)."""
-        return np.ascontiguousarray(self._AT.T.reshape(self.size, self.n_in + 1, self.n_out))
+        return np.ascontiguousarray(self._AT.reshape(self.n_out, self.n_in + 1, self.size).transpose(2, 1, 0))
 
     def _set_blocks(self, P: NDArray[np.float64], blocks: NDArray[np.float64]) -> None:
         """Replace all prototypes (K, n_in) and blocks (K, n_in + 1, n_out)."""
         k = P.shape[0]
         self._PT = np.ascontiguousarray(P.T, dtype=np.float64)
-        self._AT = np.ascontiguousarray(blocks.reshape(k * (self.n_in + 1), self.n_out).T, dtype=np.float64)
+        self._AT = np.ascontiguousarray(np.asarray(blocks, dtype=np.float64).transpose(2, 1, 0).reshape(self.n_out, (self.n_in + 1) * k))
         self._set_size(k)
 
     @property
@@ -136,7 +155,7 @@ class LocalLinearMap:
 
     # -- evaluation ----------------------------------------------------------------------------------
     def _local(self, psi: NDArray[np.float64], test_far: bool = False):
-        """For one input psi (n_in,): z^T (n_in, K), r (K,), rows r_k [z_k, 1] (K, n_in+1), g (n_out,),
+        """For one input psi (n_in,): z^T (n_in, K), r (K,), rows [r z^T; r] (n_in+1, K), g (n_out,),
         and (if ``test_far``, else False) whether psi is at least d from every prototype. z, r and
         the rows are views of work buffers that the next call overwrites."""
         z = np.subtract(psi[:, None] * self._inv_d, self._PTd, out=self._zT)  # z_k = psi / d - p_k / d
@@ -148,10 +167,10 @@ class LocalLinearMap:
             s = np.dot(self._minus_ones, self._sq, out=self._s)
             b = np.exp(np.subtract(s, _max(s), out=s), out=s)
             n = _sum(b)
-        r = np.multiply(b, 1.0 / n, out=self._ZTr)  # r_k = b_k / n(psi), into the rows' last column
-        np.multiply(z, r, out=self._ZTz)
-        g = self._AT @ self._Zf
-        return z, r, self._Z, g, far
+        r = np.multiply(b, 1.0 / n, out=self._Rr)  # r_k = b_k / n(psi), the rows' last line
+        np.multiply(z, r, out=self._Rz)
+        g = self._AT @ self._Rf
+        return z, r, self._R2[0], g, far
 
     def predict(self, psi: ArrayLike) -> NDArray[np.float64]:
         """g(psi) for one (n_in,) or many (N, n_in) inputs -> (n_out,) or (N, n_out)."""
@@ -166,16 +185,22 @@ class LocalLinearMap:
             raise ValueError(f"psi: expected shape (N, {self.n_in}), got {p.shape}")
         if not np.all(np.isfinite(p)):
             raise ValueError("psi: contains NaN or inf")
-        P, A = self.prototypes, self._AT.T
-        out = np.empty((len(p), self.n_out))
-        for i in range(0, len(p), 2048):  # chunks bound the (chunk, K, n_in) temporaries
-            c = p[i : i + 2048]
-            z = (c[:, None, :] - P[None]) * self._inv_d  # (N, K, n_in)
-            s = np.einsum("nki,nki->nk", z, z)
+        # Many inputs: g(x) = sum_k r_k (W_k (x - p_k) / d + o_k) = (sum_k r_k W_k) x / d + sum_k r_k c_k with
+        # c_k = o_k - W_k p_k / d, and ||z_k||^2 = (||x||^2 - 2 x.p_k + ||p_k||^2) / d^2: matrix products
+        # of (N, K) responsibilities instead of (N, K, n_in) offsets (the same numbers to round-off).
+        ni, no = self.n_in, self.n_out
+        P, A = self.prototypes, self._blocks()  # (K, n_in), (K, n_in + 1, n_out)
+        W = np.ascontiguousarray(A[:, :ni, :]).reshape(self.size, ni * no)  # rows vec(W_k^T)
+        C = A[:, ni, :] - np.einsum("ki,kio->ko", P, A[:, :ni, :]) * self._inv_d  # (K, n_out)
+        Pd2 = P.T * (2.0 * self._inv_d**2)  # (n_in, K)
+        pp = np.einsum("ki,ki->k", P, P) * self._inv_d**2
+        out = np.empty((len(p), no))
+        for i in range(0, len(p), 4096):  # chunks bound the (chunk, K) temporaries
+            c = p[i : i + 4096]
+            s = pp - c @ Pd2  # ||z_k||^2 - ||x||^2 / d^2, (N, K)
             b = np.exp(s.min(axis=1, keepdims=True) - s)
             r = b / b.sum(axis=1, keepdims=True)
-            rz = np.concatenate([z, np.ones(z.shape[:2] + (1,))], axis=2) * r[..., None]
-            out[i : i + len(c)] = rz.reshape(len(c), -1) @ A
+            out[i : i + len(c)] = np.einsum("nio,ni->no", (r @ W).reshape(len(c), ni, no), c) * self._inv_d + r @ C
         return out
 
     def predict_unchecked(self, psi: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -211,9 +236,11 @@ class LocalLinearMap:
 
     def _append(self, p: NDArray[np.float64], o: NDArray[np.float64], W: NDArray[np.float64]) -> None:
         """Append prototype p (n_in,) with offset o (n_out,) and weights W (n_out, n_in)."""
+        k, w = self.size, self.n_in + 1
         self._PT = np.concatenate([self._PT, p[:, None]], axis=1)
-        self._AT = np.concatenate([self._AT, W, o[:, None]], axis=1)
-        self._set_size(self.size + 1)
+        col = np.concatenate([W, o[:, None]], axis=1)[:, :, None]  # (n_out, n_in + 1, 1)
+        self._AT = np.concatenate([self._AT.reshape(self.n_out, w, k), col], axis=2).reshape(self.n_out, w * (k + 1))
+        self._set_size(k + 1)
 
     def update(self, psi: ArrayLike, q: ArrayLike, weight: float, rate: float) -> float:
         """Insert if needed, then one gradient step on weight * ||q - g(psi)||^2 (Sec. III-D).
@@ -251,14 +278,43 @@ class LocalLinearMap:
     def update_unchecked(self, psi: NDArray[np.float64], q: NDArray[np.float64], weight: float, rate: float) -> float:
         """:meth:`update` without argument checks (hot loop; arguments must be valid float arrays)."""
         _, _, _, g = self._insert_if_far(psi)
+        return self._step(self._Rrow, q, g, weight, rate)
+
+    def _step(self, row: NDArray[np.float64], q: NDArray[np.float64], g: NDArray[np.float64], weight: float, rate: float,
+              error: bool = True) -> float:
+        """The gradient step of :meth:`update` given the rows (1, (n_in+1) K) and g at its input;
+        returns the weighted squared error before it (nan without ``error``)."""
         e = q - g
-        err = weight * float(e @ e)
+        err = weight * float(e @ e) if error else math.nan
         if weight > 0.0:
             # dE/dA_k = -2 w r_k [z_k, 1]^T e  ->  A_k += 2 eta w r_k [z_k, 1]^T e, one rank-1 step
-            # as a (n_out, 1) x (1, K (n_in + 1)) product (the same numbers as an outer product)
+            # as a (n_out, 1) x (1, (n_in + 1) K) product (the same numbers as an outer product)
             ce = (2.0 * rate * weight) * e
-            np.add(self._AT, np.dot(ce[:, None], self._Zrow, out=self._T), out=self._AT)
+            np.add(self._AT, np.dot(ce[:, None], row, out=self._T), out=self._AT)
         return err
+
+    def update_predict(self, psi: NDArray[np.float64], q: NDArray[np.float64], weight: float, rate: float,
+                       psi_next: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`update_unchecked` at ``psi``, then :meth:`predict_unchecked` at ``psi_next`` (hot loop).
+
+        The same numbers (to round-off) as the two calls, in one pass over the prototypes for both
+        inputs: the responsibilities of ``psi_next`` depend only on the prototypes, which the update
+        leaves unchanged unless it inserts one (then it falls back to the two calls).
+        """
+        x = self._psi2
+        x[0, :, 0], x[1, :, 0] = psi, psi_next
+        z = np.subtract(np.multiply(x, self._inv_d, out=x), self._PTd, out=self._zT2)  # (2, n_in, K)
+        s = np.matmul(self._minus_ones, np.multiply(z, z, out=self._sq2), out=self._s2)  # (2, K): -||z_k||^2
+        b = np.exp(s, out=s)
+        n = _sum(b, axis=1, keepdims=True, out=self._n2)
+        n0, n1 = n.ravel().tolist()
+        if _max(self._s) <= _EXP_MINUS_ONE or not (n0 > _TINY and n1 > _TINY):  # insertion or underflow: one at a time
+            self.update_unchecked(psi, q, weight, rate)
+            return self.predict_unchecked(psi_next)
+        np.multiply(b, np.divide(1.0, n, out=n), out=self._R2r)  # r_k = b_k / n(psi), as in _local
+        np.multiply(z, self._R2r3, out=self._R2z)
+        self._step(self._Rrow, q, self._AT @ self._Rf, weight, rate, error=False)
+        return self._AT @ self._R2f[1]
 
     # -- state capture (resumable runs) -------------------------------------------------------------
     def state_dict(self) -> dict[str, object]:

@@ -61,6 +61,11 @@ class Regressor(Protocol):
         """:meth:`update` without checks (hot loop)."""
         ...
 
+    def update_predict(self, psi: NDArray[np.float64], q: NDArray[np.float64], weight: float, rate: float,
+                       psi_next: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`update_unchecked` at psi, then :meth:`predict_unchecked` at psi_next (hot loop; may share one pass)."""
+        ...
+
     def state_dict(self) -> dict[str, Any]:
         """Arrays + JSON scalars (learning.state); never pickle."""
         ...

@@ -74,7 +74,8 @@ class RLSLocalLinearMap(LocalLinearMap):
         x[:, self.n_in] = 1.0
         lam = weight * r[act]  # (a,)
         beta = 1.0 - (1.0 - self.forgetting) * r[act]
-        A = self._AT.reshape(self.n_out, self.size, w)[:, act, :]  # (n_out, a, w) copy
+        AT = self._AT.reshape(self.n_out, w, self.size)  # a view, component-major (learning.llm)
+        A = AT[:, :, act].transpose(0, 2, 1)  # (n_out, a, w) copy
         P = self._Pcov[act]  # (a, w, w)
         Px = np.einsum("aij,aj->ai", P, x)
         gain = Px / (beta / lam + np.einsum("ai,ai->a", x, Px))[:, None]  # (a, w)
@@ -85,10 +86,15 @@ class RLSLocalLinearMap(LocalLinearMap):
         tr = np.einsum("aii->a", P)
         cap = w * self.prior
         P *= np.minimum(1.0, cap / tr)[:, None, None]
-        AT = self._AT.reshape(self.n_out, self.size, w)  # a view
-        AT[:, act, :] = A
+        AT[:, :, act] = A.transpose(0, 2, 1)
         self._Pcov[act] = P
         return err
+
+    def update_predict(self, psi: NDArray[np.float64], q: NDArray[np.float64], weight: float, rate: float,
+                       psi_next: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`update_unchecked`, then :meth:`predict_unchecked` (no fused pass for this update)."""
+        self.update_unchecked(psi, q, weight, rate)
+        return self.predict_unchecked(psi_next)
 
     def state_dict(self) -> dict[str, Any]:
         st = super().state_dict()

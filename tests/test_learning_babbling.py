@@ -73,9 +73,10 @@ def test_learning_uses_measured_posture_not_the_command(cc_setup):
 
     plant.step = spy_step  # type: ignore[method-assign]
     gb = GoalBabbler(plant, psi(X), seed=1)
-    update = gb.llm.update_unchecked
-    gb.llm.update_unchecked = lambda p, q, w, r: (trained.append(np.array(q)), update(p, q, w, r))[1]  # type: ignore[method-assign]
+    step_ = gb.llm._step  # every update's gradient step (update_unchecked and the hot loop's fused update_predict)
+    gb.llm._step = lambda row, q, *rest, **kw: (trained.append(np.array(q)), step_(row, q, *rest, **kw))[1]  # type: ignore[method-assign]
     gb.run(800)
+    gb.llm  # noqa: B018 - reading the map applies the last sample's update
     assert len(trained) == 800
     np.testing.assert_array_equal(np.array(trained), np.array(observed))
     assert np.any(np.abs(np.array(commanded) - np.array(observed)) > 1e-6)  # the distinction mattered

@@ -111,3 +111,39 @@ def test_bad_inputs_raise_value_error_naming_the_argument(tmp_path):
     np.savez(tmp_path / "other.npz", a=np.zeros(2))
     with pytest.raises(ValueError, match="path"):
         LocalLinearMap.load(tmp_path / "other.npz")
+
+
+def test_fused_update_predict_equals_update_then_predict():
+    """The hot loop's one-pass update + next prediction gives the numbers of the two calls (round-off),
+    including steps that insert a prototype (far inputs) and inputs far from every prototype."""
+    import copy
+
+    m, rng = _random_map(5)
+    m2 = copy.deepcopy(m)
+    inputs = list(rng.normal(scale=0.2, size=(300, 3))) + [np.array([3.0, 0.0, 0.0]), np.array([0.0, 9.0, 0.0])]
+    for i in range(len(inputs) - 1):
+        q, w = rng.normal(scale=0.1, size=9), float(rng.uniform(0.0, 2.0))
+        fused = m.update_predict(inputs[i], q, w, 0.05, inputs[i + 1])
+        m2.update_unchecked(inputs[i], q, w, 0.05)
+        np.testing.assert_allclose(fused, m2.predict_unchecked(inputs[i + 1]), rtol=0, atol=1e-12)
+    assert m.size == m2.size > 13  # insertions happened
+    np.testing.assert_allclose(m._blocks(), m2._blocks(), rtol=0, atol=1e-12)
+
+
+def test_a_copy_or_pickle_predicts_like_the_original():
+    """copy.deepcopy (the learning-off branch of Sec. V) and pickle rebuild the work buffers: before,
+    a copy's single-input predictions read a detached, stale buffer (every input gave the same g)."""
+    import copy
+    import pickle
+
+    m, rng = _random_map(6)
+    m.predict(np.zeros(3))
+    probes = rng.normal(scale=0.15, size=(5, 3))
+    for other in (copy.deepcopy(m), pickle.loads(pickle.dumps(m))):
+        for p in probes:
+            np.testing.assert_array_equal(other.predict(p), m.predict(p))
+        q = rng.normal(size=9)
+        other.update(probes[0], q, 1.0, 0.05)
+        m2 = copy.deepcopy(m)
+        m2.update(probes[0], q, 1.0, 0.05)
+        np.testing.assert_array_equal(other._blocks(), m2._blocks())
