@@ -1,19 +1,34 @@
-"""`bha bench learner --json`: learner throughput and the wall time of a full CC trial.
+"""`bha bench learner --json`: learner throughput and the time of a full CC trial, on one core.
 
-* updates_per_s: predict + update pairs per second of the local-linear map (Sec. III-D) with a
-  realistic number of prototypes (~the size after a 90 000-sample CC trial), inputs spread over the
-  workspace, no insertions during the timing. Target (issue 10) >= 40 000 /s.
-* cc_trial_s: one complete 90 000-sample goal-babbling trial on the CC plant with Table II
-  parameters, the packaged target set (models/targets.json; its survey is not part of a trial),
-  11 grid evaluations, 500 points of each held-out set and the feedback protocol on the grid and on
-  both held-out sets (``experiments.babble.run_trial``), after the modules are imported.
-  Target (issue 10) <= 5 s on one core.
-* cc_trial_plant_s: the part of cc_trial_s spent inside the plant's step/settle calls (the rest
-  is the learner, exploration and bookkeeping); cc_plant_step_us: mean time per plant.step.
+Every figure is the process CPU time of a single-threaded loop, the fastest of a few repeats: what one dedicated core achieves; the machine is
+shared, and both the CPU time and the wall time of a run swing by up to ~2x with the load of other
+jobs (measured). The wall times are reported alongside. The measurement runs in a fresh child process
+with OPENBLAS_NUM_THREADS=1 (set before numpy loads), so that CPU time is one core's work and not a
+spinning BLAS thread pool.
+
+* updates_per_s: learner samples per CPU second of the local-linear map (Sec. III-D) as goal
+  babbling runs it: an update on one sample and the prediction of the next command, one
+  ``update_predict`` call, with a realistic number of prototypes (~the size after a 90 000-sample
+  CC trial), inputs spread over the workspace, no insertions during the timing; fastest of 3.
+  Target (issue 10) >= 40 000 /s. ``updates_per_s_separate``: the same pairs as two calls
+  (``update_unchecked`` then ``predict_unchecked``).
+* cc_trial_s: CPU seconds of one complete 90 000-sample goal-babbling trial on the CC plant with
+  Table II parameters, the packaged target set (models/targets.json; its survey is not part of a
+  trial), 11 grid evaluations, 500 points of each held-out set and the feedback protocol on the grid
+  and on both held-out sets (``experiments.babble.run_trial``), after the modules are imported;
+  fastest of ``repeats`` (3). Target (issue 10) <= 5 s on one core. ``cc_trial_cpu_s`` and
+  ``cc_trial_wall_s`` list every repeat.
+* cc_trial_plant_s: CPU seconds spent inside the plant's step/settle calls in one further,
+  instrumented trial (the rest is the learner, exploration and bookkeeping); cc_plant_step_us: CPU
+  time per plant.step there.
 """
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
 import time
 from typing import Any
 
@@ -41,22 +56,43 @@ def _workspace_map(n_prototypes: int = 115, seed: int = 0) -> tuple[LocalLinearM
     return m, inputs[keep]
 
 
-def bench_updates(repeats: int = 3) -> tuple[float, int]:
-    """Best-of-``repeats`` predict+update pairs per second, and the number of prototypes."""
+def _best(fn, repeats: int) -> tuple[float, list[float], list[float]]:
+    """(fastest CPU s, every CPU s, every wall s) of ``repeats`` calls of ``fn()``."""
+    cpu, wall = [], []
+    for _ in range(repeats):
+        c0, w0 = time.process_time(), time.perf_counter()
+        fn()
+        cpu.append(time.process_time() - c0)
+        wall.append(time.perf_counter() - w0)
+    return min(cpu), cpu, wall
+
+
+def bench_updates(repeats: int = 3) -> dict[str, float]:
+    """Learner samples (update + next prediction) per CPU second, fastest of ``repeats``; see the module docstring."""
     m, inputs = _workspace_map()
     targets = 0.225 + 0.01 * np.random.default_rng(1).normal(size=(len(inputs), 9))
-    best = np.inf
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for i in range(len(inputs) - 1):
-            m.predict_unchecked(inputs[i])
-            m.update_unchecked(inputs[i + 1], targets[i], 1.0, 0.05)
-        best = min(best, time.perf_counter() - t0)
-    return (len(inputs) - 1) / best, m.size
+    n = len(inputs) - 1
+    state = m.state_dict()
+
+    def fused() -> None:
+        for i in range(n):
+            m.update_predict(inputs[i], targets[i], 1.0, 0.05, inputs[i + 1])
+
+    def separate() -> None:
+        for i in range(n):
+            m.update_unchecked(inputs[i], targets[i], 1.0, 0.05)
+            m.predict_unchecked(inputs[i + 1])
+
+    out: dict[str, float] = {"prototypes": float(m.size)}
+    for key, fn in (("updates_per_s", fused), ("updates_per_s_separate", separate)):
+        m.load_state_dict(state)  # both from the same map
+        best, _, wall = _best(fn, repeats)
+        out[key], out[f"{key}_wall"] = n / best, n / min(wall)
+    return out
 
 
 class _TimedPlant:
-    """Wraps a plant and accumulates the wall time spent in it (structurally a Plant)."""
+    """Wraps a plant and accumulates the CPU time spent in it (structurally a Plant)."""
 
     def __init__(self, plant: Any) -> None:
         self._p = plant
@@ -68,18 +104,18 @@ class _TimedPlant:
         self.step_seconds = 0.0
 
     def _timed(self, fn, *a, **k):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         out = fn(*a, **k)
-        self.seconds += time.perf_counter() - t0
+        self.seconds += time.process_time() - t0
         return out
 
     def reset(self):
         return self._timed(self._p.reset)
 
     def step(self, q_star):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         out = self._p.step(q_star)
-        dt = time.perf_counter() - t0
+        dt = time.process_time() - t0
         self.seconds += dt
         self.step_seconds += dt
         self.steps += 1
@@ -92,34 +128,50 @@ class _TimedPlant:
         return self._timed(self._p.settle_many, q_star, seconds)
 
 
-def bench_cc_trial(samples: int = 90_000) -> dict[str, float]:
-    """Wall time of one full CC trial (see module docstring)."""
+def bench_cc_trial(samples: int = 90_000, repeats: int = 3) -> dict[str, Any]:
+    """CPU time of one full CC trial, fastest of ``repeats`` (see module docstring), and the plant's share."""
     from experiments.babble import TrialConfig, run_trial
     from experiments.plants import make_plant
 
+    cfg = TrialConfig(plant="cc", samples=samples, trials=1, heldout=500)
+    make_plant("cc")  # imports (scipy, the range data) are paid once per process, not per trial
+    results = []
+    best, cpu, wall = _best(lambda: results.append(run_trial(cfg, lambda seed: make_plant("cc", seed=seed), 0)), repeats)
     timed: list[_TimedPlant] = []
 
     def factory(seed: int) -> _TimedPlant:
         timed.append(_TimedPlant(make_plant("cc", seed=seed)))
         return timed[-1]
 
-    cfg = TrialConfig(plant="cc", samples=samples, trials=1, heldout=500)
-    make_plant("cc")  # imports (scipy, the range data) are paid once per process, not per trial
-    t0 = time.perf_counter()
-    res = run_trial(cfg, factory, 0)
-    wall = time.perf_counter() - t0
+    run_trial(cfg, factory, 0)
     p = timed[-1]
     return {
-        "cc_trial_s": wall,
+        "cc_trial_s": best,
+        "cc_trial_cpu_s": cpu,
+        "cc_trial_wall_s": wall,
         "cc_trial_plant_s": p.seconds,
         "cc_plant_step_us": 1e6 * p.step_seconds / max(1, p.steps),
-        "cc_trial_final_mean_m": res.mean[-1],
+        "cc_trial_final_mean_m": results[-1].mean[-1],
     }
 
 
-def bench_learner() -> dict[str, float]:
-    """{"updates_per_s", "cc_trial_s", ...}; see the module docstring."""
-    ups, k = bench_updates()
-    out: dict[str, float] = {"updates_per_s": ups, "prototypes": float(k)}
+def _measure() -> dict[str, Any]:
+    out: dict[str, Any] = bench_updates()
     out.update(bench_cc_trial())
+    out["timing"] = ("process CPU time of the single-threaded loop (OPENBLAS_NUM_THREADS=1), fastest of 3 repeats "
+                     "(= wall time on a dedicated core); *_wall and cc_trial_wall_s are wall times, longer when other jobs share the cores")
+    out["meets_target"] = bool(out["cc_trial_s"] <= 5.0 and out["updates_per_s"] >= 40_000)
     return out
+
+
+def bench_learner() -> dict[str, Any]:
+    """{"updates_per_s", "cc_trial_s", ...}, measured in a child process with one BLAS thread; see the module docstring."""
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    r = subprocess.run([sys.executable, "-m", "experiments.bench_learner"], env=env, capture_output=True, text=True, check=False)
+    if r.returncode != 0:
+        raise RuntimeError(f"bench learner: the measuring process failed: {r.stderr.strip().splitlines()[-1] if r.stderr.strip() else r.returncode}")
+    return json.loads(r.stdout)
+
+
+if __name__ == "__main__":
+    print(json.dumps(_measure()))

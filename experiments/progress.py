@@ -34,7 +34,7 @@ class PlantCost:
 
 
 COSTS = {  # idle machine
-    "cc": PlantCost(per_step=1.5e-4, per_sim_s=0.0, per_posture=8e-6),  # 90 000-sample CC trial: 14.5 s (bha bench learner)
+    "cc": PlantCost(per_step=5.5e-5, per_sim_s=0.0, per_posture=8e-6),  # 90 000-sample CC trial: ~5 s CPU (bha bench learner)
     "twin": PlantCost(per_step=7e-5, per_sim_s=2.7e-3, per_posture=0.0),  # main's trial: 76 s for 28 500 simulated s
 }
 FRAME_S = 0.055  # [s] one video frame: two camera views, markers, caption, encoding (main's babble video: 501 in 28-31 s)

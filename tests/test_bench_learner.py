@@ -1,0 +1,16 @@
+"""`bha bench learner` measures what it says: CPU-time rates of the learner and a (short) CC trial."""
+
+from experiments.bench_learner import bench_cc_trial, bench_updates
+
+
+def test_bench_updates_times_the_fused_and_the_separate_calls():
+    r = bench_updates(repeats=1)
+    assert r["prototypes"] > 100 and r["updates_per_s"] > 0 and r["updates_per_s_separate"] > 0
+    assert r["updates_per_s_wall"] > 0
+
+
+def test_bench_cc_trial_reports_the_fastest_cpu_repeat_and_the_plant_share():
+    r = bench_cc_trial(samples=300, repeats=2)
+    assert len(r["cc_trial_cpu_s"]) == len(r["cc_trial_wall_s"]) == 2
+    assert r["cc_trial_s"] == min(r["cc_trial_cpu_s"])
+    assert 0 < r["cc_trial_plant_s"] < max(r["cc_trial_cpu_s"]) * 2 and r["cc_plant_step_us"] > 0
