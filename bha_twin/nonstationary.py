@@ -97,21 +97,27 @@ class ShrinkingRanges:
         return scale
 
 
-DRIFT_UNITS = ("range", "m")  # how o and s of eq. (11) are read, see SensorDrift
+DRIFT_UNITS = ("cm", "range", "m")  # how o and s of eq. (11) are read, see SensorDrift
+_LENGTH_UNITS_M = {"cm": 0.01, "m": 1.0}  # [m] per unit of q and o in the length readings
 
 
 @dataclass(frozen=True)
 class SensorDrift:
     """Sec. V-C, eq. (11): d(q) = (1 + beta diag(s)) q + beta o, beta 0 -> 1; s, o ~ N(0, 0.05^2) per trial.
 
-    The paper does not give the units of q in eq. (11). Two readings (``units``):
+    The paper does not give the units of q and o in eq. (11) (s is a gain, dimensionless in any
+    reading). Three readings (``units``; learning/README.md has the measurements and the reasoning):
 
-    * ``"range"`` (default): q in each bellow's range coordinates q~ = (q - lo) / (hi - lo), so o is
-      a fraction of the bellow's range and s scales the position within it. In metres:
+    * ``"cm"`` (default): q and o in centimetres. s is a 5 % (std) gain error of each length sensor
+      acting on the whole measured length (about 1 cm on a ~21 cm bellow), o a 0.05 cm = 0.5 mm zero
+      shift. In metres: gain s, offset o / 100. Learning off then reaches 10.3 cm at T in expectation
+      over drift draws (the paper's 8-10 cm).
+    * ``"range"``: q in each bellow's range coordinates q~ = (q - lo) / (hi - lo), so o is a fraction
+      of the bellow's range (~4 mm) and s scales the position within it. In metres:
       d(q) = q + beta [s (q - lo) + o (hi - lo)], i.e. gain s and offset o (hi - lo) - s lo.
-      This reading gives the paper's 8-10 cm at T with learning off (learning/README.md).
+      Learning off: ~5.8 cm at T.
     * ``"m"``: q in metres, o ~ N(0, (5 cm)^2) on ~20 cm bellows with ~8 cm ranges; learning off
-      then reaches ~30 cm, about 3x the paper's.
+      then reaches ~32 cm, about 3x the paper's.
 
     Attributes:
         gain: (9,) the PlantCondition gain [-] at beta = 1.
@@ -127,21 +133,28 @@ class SensorDrift:
     units: str = "m"
 
     @classmethod
-    def from_seed(cls, seed: int, std: float = 0.05, ramp: Ramp = Ramp(), units: str = "range",
+    def from_seed(cls, seed: int, std: float = 0.05, ramp: Ramp = Ramp(), units: str = "cm",
                   bounds: tuple[ArrayLike, ArrayLike] | None = None) -> "SensorDrift":
         """Draw s and o for one trial; std 0.05 for both, [paper] Sec. V-C.
 
         Args:
-            units: "range" (default) or "m", see the class docstring.
+            units: "cm" (default), "range" or "m", see the class docstring.
             bounds: (lo, hi) per-bellow range bounds (9,) [m] for ``units="range"`` (default: the
                 packaged ranges, ``ActuationRanges.load().bounds()``).
         """
-        if units not in DRIFT_UNITS:
-            raise ValueError(f"units: choose one of {', '.join(DRIFT_UNITS)}, got {units!r}")
         rng = np.random.default_rng(seed)
         s, o = rng.normal(0.0, std, N_BELLOWS), rng.normal(0.0, std, N_BELLOWS)
-        if units == "m":
-            return cls(gain=s, offset=o, ramp=ramp, s=s, o=o, units=units)
+        return cls.from_params(s, o, ramp=ramp, units=units, bounds=bounds)
+
+    @classmethod
+    def from_params(cls, s: ArrayLike, o: ArrayLike, ramp: Ramp = Ramp(), units: str = "cm",
+                    bounds: tuple[ArrayLike, ArrayLike] | None = None) -> "SensorDrift":
+        """The drift of given eq. (11) parameters s, o (9,) read in ``units`` (class docstring)."""
+        if units not in DRIFT_UNITS:
+            raise ValueError(f"units: choose one of {', '.join(DRIFT_UNITS)}, got {units!r}")
+        s, o = as_array(s, "s", N_BELLOWS), as_array(o, "o", N_BELLOWS)
+        if units in _LENGTH_UNITS_M:
+            return cls(gain=s, offset=o * _LENGTH_UNITS_M[units], ramp=ramp, s=s, o=o, units=units)
         if bounds is None:
             from bha_twin.ranges import ActuationRanges
 

@@ -64,7 +64,7 @@ class NonstationaryConfig:
     grid_samples: int = 100_000  # random commands deriving the grid (experiments.babble.grid_for_plant)
     growth_step: float = 0.005  # gamma quantisation of the twin's scaled models [1]
     targets: str = ""  # targets file of X* (learning.targets; "" = the packaged models/targets.json, named in config.json)
-    drift_units: str = "range"  # reading of eq. (11)'s o, s: "range" (fractions of each bellow's range) or "m" (bha_twin.nonstationary.SensorDrift)
+    drift_units: str = "cm"  # reading of eq. (11)'s q, o: "cm" (s a gain on the whole length, o in cm), "range" (fractions of each bellow's range) or "m" (bha_twin.nonstationary.SensorDrift)
     workers: int | None = None  # processes (None = all cores)
     babbling: BabblingConfig = field(default_factory=BabblingConfig)
 

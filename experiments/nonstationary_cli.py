@@ -1,7 +1,7 @@
 """`bha nonstationary NAME`: Figs. 10a, 10b, 11 (Sec. V-B, V-C) and the Table I drift (II-C).
 
     bha nonstationary fig10a|fig10b|fig11 [--plant cc|twin|both (default)] [--trials K] [--samples N] [--quick]
-                      [--out DIR] [--json] [--seed S] [--workers W] [--targets FILE.json] [--drift-units range|m]
+                      [--out DIR] [--json] [--seed S] [--workers W] [--targets FILE.json] [--drift-units cm|range|m]
     bha nonstationary table1-drift [--samples N] [--quick] [--out DIR] [--json] [--seed S]
 
 Defaults are the paper's: T = 90 000, T_s = 45 000, evaluations every 9000, 3 trials. ``--samples N``
@@ -20,8 +20,10 @@ from dataclasses import replace
 from pathlib import Path
 
 from bha_twin.io import atomic_write_json, atomic_write_text
+from bha_twin.nonstationary import DRIFT_UNITS
 from experiments.nonstationary import (
     EXPERIMENTS,
+    NonstationaryConfig,
     Table1DriftConfig,
     combine_reports,
     finish_from_trials,
@@ -54,8 +56,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from experiments.babble import add_targets_option
 
     add_targets_option(parser)
-    parser.add_argument("--drift-units", choices=("range", "m"), default="range",
-                        help="fig10b: eq. (11)'s o, s as fractions of each bellow's range or in metres")
+    parser.add_argument("--drift-units", choices=DRIFT_UNITS, default=NonstationaryConfig().drift_units,
+                        help="fig10b: the units of eq. (11)'s q and o: cm (s a 5 %% gain error on the whole length, o 0.5 mm), "
+                        "range (o, s as fractions of each bellow's range) or m (o 5 cm; the literal reading, ~3x the paper's error)")
     parser.add_argument("--out", type=c.output_dir, default=None, help="results folder (default results/nonstationary/NAME)")
     parser.add_argument("--json", action="store_true", help="print the metrics as JSON (and no progress)")
     parser.add_argument("--report-only", action="store_true", help="only rebuild DIR/report.md from DIR/cc and DIR/twin")
@@ -118,8 +121,6 @@ def _config(args: argparse.Namespace, plant: str):
         return scaled_config(args.name, plant, args.samples, **extra)
     if args.quick:
         return quick_config(args.name, plant, **extra)
-    from experiments.nonstationary import NonstationaryConfig
-
     return NonstationaryConfig(experiment=args.name, plant=plant, **extra)
 
 

@@ -78,3 +78,23 @@ def test_condition_rejects_bad_values():
         PlantCondition(gamma=-1.0)
     with pytest.raises(ValueError, match="Ramp"):
         Ramp(10, 5)
+
+
+def test_drift_readings_of_eq11_in_metres():
+    """Eq. (11) d(q) = (1 + s) q + o read in cm (default), in each bellow's range coordinates, or in m."""
+    from bha_twin.nonstationary import DRIFT_UNITS
+    from bha_twin.ranges import ActuationRanges
+
+    rng = np.random.default_rng(3)
+    s, o = rng.normal(0, 0.05, 9), rng.normal(0, 0.05, 9)
+    q = rng.uniform(0.18, 0.26, 9)
+    lo, hi = ActuationRanges.load().bounds()
+    d = {u: Nonstationarity(drift=SensorDrift.from_params(s, o, units=u)).condition_at(90_000).undrift(q) for u in DRIFT_UNITS}
+    np.testing.assert_allclose(d["cm"], ((1 + s) * (100 * q) + o) / 100)  # q and o in cm
+    np.testing.assert_allclose(d["m"], (1 + s) * q + o)
+    qr = (q - lo) / (hi - lo)
+    np.testing.assert_allclose(d["range"], lo + (hi - lo) * ((1 + s) * qr + o))
+    assert SensorDrift.from_seed(4).units == "cm"
+    np.testing.assert_array_equal(SensorDrift.from_seed(4).gain, SensorDrift.from_seed(4, units="m").gain)
+    with pytest.raises(ValueError, match="units"):
+        SensorDrift.from_params(s, o, units="inch")

@@ -141,3 +141,22 @@ def test_cli_targets_file_sets_the_grid_and_is_named_in_config(tmp_path: Path, c
     assert cli_main(["nonstationary", "fig10b", "--plant", "cc", "--samples", "200", "--trials", "1", "--out", str(tmp_path / "default"),
                      "--json", "--workers", "1"]) == 0
     assert json.loads((tmp_path / "default" / "cc" / "config.json").read_text())["targets"] == str(targets_path())
+
+
+def test_drift_readings_reproduce_the_learning_off_error_of_the_experiment() -> None:
+    """experiments.drift_readings evaluates the map frozen at T_s under each reading's drift: for the
+    trial's own draw that is the experiment's learning-off error at T, reading by reading."""
+    from dataclasses import replace
+
+    from bha_twin.nonstationary import DRIFT_UNITS
+    from experiments.drift_readings import drift_readings
+    from experiments.parallel import trial_seeds
+
+    cfg = scaled_config("fig10b", "cc", 400, trials=1, grid_samples=20_000)
+    res = drift_readings(draws=1, config=cfg)
+    grid = default_grid(cfg).to_dict()
+    seed = trial_seeds(cfg.seed, 1)[0]
+    for units in DRIFT_UNITS:
+        off = run_trial(replace(cfg, drift_units=units), 0, seed, grid)["off"]["mean"][-1]
+        assert res["readings"][units]["trial_draws_off_at_T_m"] == [pytest.approx(off, abs=1e-12)], units
+        assert res["readings"][units]["over_draws_mean_m"] > 0
