@@ -52,6 +52,7 @@ class TrialConfig:
     plant: str = "cc"  # plant name for experiments.plants.make_plant
     samples: int = 90_000  # T, Sec. IV-A
     eval_every: int = 9_000  # evaluation interval, Sec. IV-A
+    eval_at: tuple[int, ...] = ()  # further evaluations at these sample counts (beyond the paper; e.g. 30 000, issue 10)
     seed: int = 0  # seed of the first trial
     trials: int = 3  # Sec. IV-A: three independent trials
     feedback: bool = True  # run the Sec. IV-C protocol on the final learner
@@ -74,6 +75,9 @@ class TrialConfig:
             v = getattr(self, name)
             if int(v) != v or v < (0 if name == "samples" else 1):
                 raise ValueError(f"{name}: need a positive integer, got {v!r}")
+        if any(int(t) != t or not 1 <= t <= self.samples for t in self.eval_at):
+            raise ValueError(f"eval_at: need sample counts in 1..samples ({self.samples}), got {list(self.eval_at)}")
+        object.__setattr__(self, "eval_at", tuple(sorted({int(t) for t in self.eval_at})))
         if int(self.heldout) != self.heldout or self.heldout < 0:
             raise ValueError(f"heldout: need an integer >= 0, got {self.heldout!r}")
         if not (np.isfinite(self.grid_extend) and self.grid_extend >= 0):
@@ -439,7 +443,7 @@ def run_trial(
             })
 
     try:
-        babbler.run(config.samples - babbler.t, eval_every=config.eval_every, hook=hook, resumed=resumed,
+        babbler.run(config.samples - babbler.t, eval_every=config.eval_every, hook=hook, resumed=resumed, eval_at=config.eval_at,
                     progress=show.samples if show is not None else None, progress_every=500 if show is not None else 0)
     finally:
         if show is not None:
@@ -760,6 +764,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=c.output_dir, default="results/babble", help="results folder")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument("--eval-every", type=c.positive_int, default=None, help="evaluation interval (default 9000, quick 1000)")
+    parser.add_argument("--eval-at", type=c.positive_int, nargs="+", default=None, metavar="N",
+                        help="further evaluations at these sample counts, e.g. 30000 (default: none)")
     parser.add_argument("--rate-hz", type=c.positive_float, default=TrialConfig().sample_rate_hz,
                         help="learner's sample rate [Hz] (default 5, Sec. IV-A); the plant's sample period is 1/HZ "
                         "(on the twin a multiple of its 20 ms controller period)")
@@ -790,7 +796,12 @@ def check(args: argparse.Namespace) -> None:
     """Everything but the numbers (checked while parsing): the configuration, the ranges, the run folder."""
     from experiments import cli_checks as c
 
-    config = config_from_args(args)
+    try:
+        config = config_from_args(args)
+    except ValueError as exc:  # the one option checked against another (--samples)
+        if str(exc).startswith("eval_at:"):
+            raise ValueError(f"--eval-at: {str(exc).removeprefix('eval_at: ')}") from None
+        raise
     c.check_ranges()
     try:
         plant_factory_for(config)(config.seed)  # the plant's own checks, e.g. the twin's controller period
@@ -808,6 +819,7 @@ def config_from_args(args: argparse.Namespace) -> TrialConfig:
         plant=args.plant,
         samples=args.samples if args.samples is not None else (3000 if quick else 90_000),
         eval_every=args.eval_every if args.eval_every is not None else (1000 if quick else 9000),
+        eval_at=tuple(args.eval_at or ()),
         seed=args.seed,
         trials=args.trials if args.trials is not None else (1 if quick else 3),
         feedback=bool(args.feedback),

@@ -108,9 +108,9 @@ def scaled(cost: PlantCost, factor: float) -> PlantCost:
     return PlantCost(cost.per_step * factor, cost.per_sim_s * factor, cost.per_posture * factor)
 
 
-def evaluations(samples: int, eval_every: int) -> int:
-    """Number of evaluations of a trial: at t = 0, every ``eval_every`` samples and at the end."""
-    return len(range(0, samples + 1, eval_every)) + (1 if samples % eval_every else 0)
+def evaluations(samples: int, eval_every: int, eval_at: tuple[int, ...] = ()) -> int:
+    """Number of evaluations of a trial: at t = 0, every ``eval_every`` samples, at ``eval_at`` and at the end."""
+    return len({*range(0, samples + 1, eval_every), samples, *(t for t in eval_at if t <= samples)})
 
 
 def _holds(cost: PlantCost, postures: int, seconds: float) -> float:
@@ -134,7 +134,7 @@ def trial_work(trial: Any, cost: PlantCost, batch: bool, targets: int = 120) -> 
 
     from learning.goal_babbling import GoalBabbler
 
-    n_eval = evaluations(trial.samples, trial.eval_every)
+    n_eval = evaluations(trial.samples, trial.eval_every, getattr(trial, "eval_at", ()))
     resume_s = inspect.signature(GoalBabbler.resume).parameters["seconds"].default  # the posture re-established after each
     held = 2 * trial.heldout  # the inside and outside sets of the targets file (the packaged ones hold 1000 points each)
     work = trial.samples * (cost.per_step + cost.per_sim_s * trial.sample_period)

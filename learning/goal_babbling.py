@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Callable
+from typing import Callable, Iterable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -323,8 +323,10 @@ class GoalBabbler:
         progress: Callable[[int], None] | None = None,
         progress_every: int = 0,
         resumed: bool = False,
+        eval_at: Iterable[int] = (),
     ) -> None:
-        """Run ``samples`` samples; call ``hook(t, self)`` at t = 0, every ``eval_every`` and at the end.
+        """Run ``samples`` samples; call ``hook(t, self)`` at t = 0, every ``eval_every``, at every
+        absolute sample count in ``eval_at`` (e.g. 30 000 besides the paper's every 9000) and at the end.
 
         After each hook call except the last the plant is :meth:`resume` d, so a hook may move the
         plant freely (evaluations, Sec. IV-A: "learning was interrupted").
@@ -343,6 +345,9 @@ class GoalBabbler:
         if int(progress_every) != progress_every or progress_every < 0:
             raise ValueError(f"progress_every: need an integer >= 0, got {progress_every}")
         end = self.t + int(samples)
+        extra = sorted({int(t) for t in eval_at})
+        if any(t < 1 for t in extra):
+            raise ValueError(f"eval_at: need sample counts >= 1, got {sorted(eval_at)}")
         if hook is not None or resumed:
             if hook is not None and not resumed:
                 hook(self.t, self)
@@ -350,7 +355,7 @@ class GoalBabbler:
                 self.resume()
         every = int(progress_every) if progress is not None else 0
         while self.t < end:
-            stop = min(end, (self.t // eval_every + 1) * eval_every)
+            stop = min(end, (self.t // eval_every + 1) * eval_every, *(t for t in extra if t > self.t))
             if every:
                 while self.t < stop:
                     self.step()

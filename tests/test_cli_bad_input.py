@@ -133,6 +133,8 @@ def _cases(f: dict[str, Path]) -> list[tuple[list[str], str, dict[str, str] | No
         ]
     cases += [
         (["babble", "--regressor", "bogus"], "--regressor: invalid choice: 'bogus'", None),
+        (["babble", "--quick", "--eval-at", "5000"], "--eval-at: need sample counts in 1..samples (3000)", None),
+        (["babble", "--eval-at", "0"], "--eval-at: need an integer >= 1, got '0'", None),
         (["babble", "--rls-forgetting", "0"], "--rls-forgetting: need a number in (0, 1], got '0'", None),
         (["babble", "--rls-forgetting", "1.5"], "--rls-forgetting: need a number in (0, 1], got '1.5'", None),
         (["babble", "--rls-forgetting", "nan"], "--rls-forgetting: need a number in (0, 1]", None),

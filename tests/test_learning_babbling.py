@@ -144,3 +144,10 @@ def test_bad_inputs_raise_value_error():
         FeedbackConfig(alpha=0.0)
     with pytest.raises(ValueError, match="x_star"):
         run_feedback(gb.llm, plant, np.zeros((3, 2)))
+
+
+def test_eval_hook_also_at_given_sample_counts():
+    gb = GoalBabbler(StandInPlant(), psi(target_grid(cc_grid(make_plant("cc", seed=0)))), seed=0)
+    ts = []
+    gb.run(2500, eval_every=1000, hook=lambda t, b: ts.append(t), eval_at=(1500, 1000, 4000))
+    assert ts == [0, 1000, 1500, 2000, 2500]

@@ -40,3 +40,16 @@ def test_evaluate_bad_targets_file_is_a_user_error(tmp_path, capsys):
     learner = tmp_path / "missing.npz"
     assert main(["evaluate", str(learner), "--plant", "cc", "--targets", str(bad), "--json"]) == 2
     assert "targets" in capsys.readouterr().err
+
+
+def test_eval_at_adds_an_evaluation_and_leaves_the_cc_curve_unchanged(tmp_path, capsys):
+    """--eval-at 900 evaluates at 900 too; on the stateless CC plant the re-settling after it changes
+    nothing, so the other evaluations are the same numbers."""
+    docs = []
+    for extra, name in (([], "a"), (["--eval-at", "900"], "b")):
+        assert main(["babble", "--plant", "cc", "--quick", "--samples", "1200", "--eval-every", "600", "--heldout", "5", "--no-feedback",
+                     "--workers", "1", "--out", str(tmp_path / name), "--json", *extra]) == 0
+        docs.append(json.loads(capsys.readouterr().out)["trials"][0])
+    a, b = docs
+    assert a["samples"] == [0, 600, 1200] and b["samples"] == [0, 600, 900, 1200]
+    assert [b["mean_m"][b["samples"].index(t)] for t in a["samples"]] == a["mean_m"]
