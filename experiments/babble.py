@@ -1,10 +1,12 @@
 """`bha babble`: online goal-babbling trials on a plant (Sec. III, IV-A, Table III).
 
-Each trial: a fresh plant (seeded), the target grid X* derived from what that plant reaches (or
-loaded with ``--grid``), goal babbling with Table II parameters, an evaluation on the K = 120 grid
-targets every ``eval_every`` samples and at the end; at the end also 500 held-out random targets
-inside the grid's volume and the Cartesian feedback protocol of Sec. IV-C. The learner is saved as
-npz. Results folder: config.json, grid.json, results.json, table.txt, trial_<i>_seed<S>.npz (learner),
+Each trial: a fresh plant (seeded), X* and the held-out sets from the targets file (models/targets.json,
+``--targets``; ``--grid`` overrides X*), goal babbling with Table II parameters (or a learner
+alternative: ``--regressor``, ``--rate-half-life``, ``--radius``, learning/README.md), an evaluation on
+the K = 120 targets every ``eval_every`` samples, at ``--eval-at`` and at the end; at the end the
+held-out sets (``--heldout`` points each of inside and outside) and the Cartesian feedback protocol of
+Sec. IV-C on X* and on the held-out sets. The learner is saved as npz. Results folder: config.json, grid.json, results.json, table.txt, report.md (the run's row of the
+learner comparison, experiments.compare, and the per-trial table), trial_<i>_seed<S>.npz (learner),
 trial_<i>_seed<S>_curves.npz (raw arrays), curves.png (Fig. 5), histograms.png (Fig. 7/9),
 samples.png (Fig. 6); trial_<i>_seed<S>_result.{json,npz} (the trial's complete result, read back by
 ``--resume``). Every write is atomic (bha_twin.io).
@@ -707,6 +709,9 @@ def run_experiment(
         doc = {"trials": [r.to_json() for r in results], "summary": summarise(results), "unreachable_targets": reach}
         atomic_write_json(out / "results.json", doc)
         atomic_write_text(out / "table.txt", table(results) + "\n")
+        from experiments.compare import report_md
+
+        atomic_write_text(out / "report.md", report_md(out, table(results)))
         plot_curves(results, out / "curves.png")
         plot_histograms(results, out / "histograms.png")
         plot_samples(results[0], target_grid(grid), out / "samples.png")
@@ -782,6 +787,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--grid", type=c.grid_file, default=None, help="grid.json to use instead of the targets file's grid (default: the targets file's)")
     parser.add_argument("--write-grid", type=c.output_file, default=None, help="only derive the grid from the plant, write it to this file and exit (default: off)")
     parser.add_argument("--rate", type=c.positive_float, default=BabblingConfig().rate, help="learning rate eta (Table II 0.05)")
+    parser.add_argument("--radius", type=c.positive_float, default=BabblingConfig().radius,
+                        help="local learning distance d of the map [psi units] (Table II 0.1; smaller: finer local models)")
     parser.add_argument("--max-weight", type=c.positive_float, default=None, help="option beyond the paper: clip w_t (default off)")
     parser.add_argument("--rate-half-life", type=c.positive_float, default=None, help="option beyond the paper: halve eta every N samples (default off)")
     parser.add_argument("--regressor", choices=("llm", "rls"), default="llm",
@@ -827,7 +834,7 @@ def config_from_args(args: argparse.Namespace) -> TrialConfig:
         targets=str(args.targets) if args.targets is not None else "",
         grid_samples=20_000 if quick else 100_000,
         sample_rate_hz=args.rate_hz,
-        babbling=replace(BabblingConfig(), rate=args.rate, max_weight=args.max_weight, rate_half_life=args.rate_half_life,
+        babbling=replace(BabblingConfig(), rate=args.rate, radius=args.radius, max_weight=args.max_weight, rate_half_life=args.rate_half_life,
                          regressor=args.regressor, rls_forgetting=args.rls_forgetting, rls_prior=args.rls_prior),
         feedback_config=replace(FeedbackConfig(), alpha=args.alpha[0]),
         feedback_alphas=tuple(args.alpha[1:]),

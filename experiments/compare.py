@@ -1,40 +1,122 @@
-"""Side-by-side table of `bha babble` runs (mean +- std over trials), for learning/README.md.
+"""Side-by-side table of `bha babble` runs (mean +- std over trials), as in learning/README.md.
 
-``python -m experiments.compare DIR [DIR ...]``: rows = the runs' folders, columns = E^X mean at
-9000, 27000, 36000 and 90000 samples (the evaluations every 9000 samples), held-out inside / outside
-mean and feedback mean, all in cm, mean +- std over the trials of each run.
+    python -m experiments.compare DIR [DIR ...] [--out FILE.md]
+
+One row per run folder (its results.json and config.json): the learner (regressor and options beyond
+Table II), E^X mean at 9000, 30 000 and 90 000 samples (30 000 needs ``bha babble --eval-at 30000``),
+the held-out inside / outside means without and with the Sec. IV-C feedback, the feedback mean on X*
+and the failure correlation before / after feedback. Distances in cm, mean +- std over the trials.
+Every `bha babble` run writes its own row into its report.md (:func:`report_md`); this tool puts
+several runs side by side.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
-import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-COLUMNS = (9000, 27000, 36000, 90000)
+COLUMNS = (9000, 30000, 90000)  # sample counts of the E^X columns
+TABLE_II = {"radius": 0.1, "rate": 0.05}  # the paper's values, not repeated in the learner label
 
 
-def _ms(v: list[float]) -> str:
+def _ms(v: list[float | None]) -> str:
     a = np.array([x for x in v if x is not None], dtype=float) * 100
     return f"{a.mean():.2f} ± {a.std():.2f}" if a.size else "–"
 
 
+def learner_label(babbling: dict[str, Any]) -> str:
+    """The regressor and every option that differs from Table II, e.g. 'llm, d 0.07, eta half-life 30000'."""
+    parts = [babbling.get("regressor", "llm")]
+    if parts[0] == "rls":
+        parts.append(f"beta {babbling['rls_forgetting']:g}")
+    for key, name in (("radius", "d"), ("rate", "eta")):
+        if babbling.get(key, TABLE_II[key]) != TABLE_II[key]:
+            parts.append(f"{name} {babbling[key]:g}")
+    if babbling.get("rate_half_life") is not None:
+        parts.append(f"eta half-life {babbling['rate_half_life']:g}")
+    if babbling.get("max_weight") is not None:
+        parts.append(f"w <= {babbling['max_weight']:g}")
+    return ", ".join(parts)
+
+
+HEADER = ["run", "learner", *(f"mean @ {c // 1000}k" for c in COLUMNS), "held-out inside", "inside + fb", "held-out outside",
+          "outside + fb", "X* + fb (α 0.02)", "C before / after fb"]
+
+
+def row(folder: Path) -> list[str]:
+    """The table row of one run folder."""
+    folder = Path(folder)
+    trials = json.loads((folder / "results.json").read_text())["trials"]
+    config = json.loads((folder / "config.json").read_text())
+    fb = [t["feedback"] or {} for t in trials]
+    cells = [f"{folder.name} ({len(trials)} seeds)", learner_label(config.get("babbling", {}))]
+    cells += [_ms([t["mean_m"][t["samples"].index(c)] if c in t["samples"] else None for t in trials]) for c in COLUMNS]
+    cells += [_ms([t.get("heldout_inside_mean_m") for t in trials]), _ms([f.get("heldout_inside_mean_m") for f in fb]),
+              _ms([t.get("heldout_outside_mean_m") for t in trials]), _ms([f.get("heldout_outside_mean_m") for f in fb]),
+              _ms([f.get("mean_m") for f in fb])]
+    c_ff = np.nanmean([t["failure_corr"] for t in trials])
+    c_fb = [f["failure_corr"] for f in fb if f.get("failure_corr") is not None]
+    cells.append(f"{c_ff:.2f} / {np.nanmean(c_fb):.2f}" if c_fb else f"{c_ff:.2f} / –")
+    return cells
+
+
 def table(dirs: list[Path]) -> str:
-    head = ["run", *(f"mean @ {c // 1000}k" for c in COLUMNS), "held-out inside", "held-out outside", "feedback (α 0.02)", "C before / after fb"]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for d in dirs:
-        trials = json.loads((d / "results.json").read_text())["trials"]
-        cells = [f"{d.name} ({len(trials)} seeds)"]
-        for c in COLUMNS:
-            cells.append(_ms([t["mean_m"][t["samples"].index(c)] if c in t["samples"] else None for t in trials]))
-        cells += [_ms([t.get("heldout_inside_mean_m") for t in trials]), _ms([t.get("heldout_outside_mean_m") for t in trials]),
-                  _ms([t["feedback"]["mean_m"] for t in trials]),
-                  f"{np.mean([t['failure_corr'] for t in trials]):.2f} / {np.mean([t['feedback']['failure_corr'] for t in trials]):.2f}"]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n(cm, mean ± std over seeds)"
+    """Markdown table of the runs in ``dirs``."""
+    lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
+    lines += ["| " + " | ".join(row(d)) + " |" for d in dirs]
+    return "\n".join(lines) + "\n\n(cm, mean ± std over seeds; fb = the Sec. IV-C feedback protocol, alpha 0.02)"
+
+
+def report_md(folder: Path, per_trial: str) -> str:
+    """report.md of one `bha babble` run: its comparison row and the per-trial table."""
+    config = json.loads((Path(folder) / "config.json").read_text())
+    return "\n".join([
+        f"# bha babble: {config['plant']} plant, {config['trials']} trial(s) of {config['samples']} samples, seeds "
+        f"{config['seed']}..{config['seed'] + config['trials'] - 1}",
+        "",
+        f"Targets: {config.get('targets', '')}. Evaluations every {config['eval_every']} samples"
+        + (f" and at {', '.join(str(t) for t in config.get('eval_at', []))}" if config.get("eval_at") else "") + ".",
+        "",
+        "## Comparison row (`python -m experiments.compare DIR ...` puts runs side by side)",
+        "",
+        table([Path(folder)]),
+        "",
+        "## Per trial",
+        "",
+        "```",
+        per_trial,
+        "```",
+        "",
+    ])
+
+
+def main(argv: list[str] | None = None) -> int:
+    from bha_twin.io import atomic_write_text
+    from experiments import cli_checks as c
+
+    def run_dir(text: str) -> Path:
+        p = Path(text)
+        for name in ("results.json", "config.json"):
+            try:
+                c.read_json_file(p / name, "bha babble results")
+            except ValueError as exc:
+                raise argparse.ArgumentTypeError(f"not a bha babble run folder ({exc})") from None
+        return p
+
+    p = c.Parser(prog="python -m experiments.compare", description=__doc__.splitlines()[0])
+    p.add_argument("dirs", type=run_dir, nargs="+", metavar="DIR", help="bha babble run folders")
+    p.add_argument("--out", type=c.output_file, default=None, help="also write the table to this markdown file (default: off)")
+    args = p.parse_args(argv)
+    text = table(args.dirs)
+    if args.out is not None:
+        atomic_write_text(args.out, text + "\n")
+    print(text)
+    return 0
 
 
 if __name__ == "__main__":
-    print(table([Path(a) for a in sys.argv[1:]]))
+    raise SystemExit(main())

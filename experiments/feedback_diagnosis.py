@@ -18,7 +18,6 @@ targets whose last command is outside Q (saturated).
 
 from __future__ import annotations
 
-import argparse
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -62,10 +61,12 @@ def diagnose(learner_path: Path, targets: Path | None = None) -> dict[str, dict[
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--learner", type=Path, required=True, help="learner npz of a bha babble trial")
-    parser.add_argument("--targets", type=Path, default=None, help="targets file (default: the packaged one)")
-    parser.add_argument("--json", action="store_true")
+    from experiments import cli_checks as c
+
+    parser = c.Parser(prog="python -m experiments.feedback_diagnosis", description=__doc__.splitlines()[0])
+    parser.add_argument("--learner", type=c.learner_file, required=True, help="learner npz of a bha babble trial")
+    parser.add_argument("--targets", type=c.targets_json, default=None, help="targets file (default: the packaged one)")
+    parser.add_argument("--json", action="store_true", help="print JSON")
     args = parser.parse_args(argv)
     rows = diagnose(args.learner, args.targets)
     if args.json:

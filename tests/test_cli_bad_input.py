@@ -140,6 +140,7 @@ def _cases(f: dict[str, Path]) -> list[tuple[list[str], str, dict[str, str] | No
         (["babble", "--rls-forgetting", "nan"], "--rls-forgetting: need a number in (0, 1]", None),
         (["babble", "--rls-prior", "-1"], "--rls-prior: need a finite number > 0", None),
         (["babble", "--rate-half-life", "0"], "--rate-half-life: need a finite number > 0", None),
+        (["babble", "--radius", "-0.1"], "--radius: need a finite number > 0", None),
         (["nonstationary", "fig10b", "--drift-units", "bogus"], "--drift-units: invalid choice: 'bogus'", None),
         (["targets", "build", "--survey", "0"], "--survey: need an integer >= 1", None),
         (["targets", "build", "--seed", "-1"], "--seed: need an integer in 0..", None),
