@@ -94,6 +94,9 @@ class SegmentHull:
         object.__setattr__(self, "_edge_a_ab", np.sum(self.edge_a * ab, -1))
         object.__setattr__(self, "_normals_t", np.ascontiguousarray(self.normals.T))
         object.__setattr__(self, "_offsets_tol", self.offsets + 1e-10)
+        # The same as Python floats, for the facet test of one point (numpy's per-call cost exceeds the arithmetic).
+        object.__setattr__(self, "_normals_list", self.normals.tolist())
+        object.__setattr__(self, "_facet_rows", [(*n, o) for n, o in zip(self.normals.tolist(), self._offsets_tol.tolist())])
 
     def contains(self, l: NDArray[np.float64], tol: float = 1e-9) -> NDArray[np.bool_]:
         """(..., 3) lengths -> (...,) True where inside (with ``tol`` [m] slack)."""
@@ -109,6 +112,22 @@ class SegmentHull:
         c = l - d[f] * self.normals[f]
         if _all(self.normals @ c <= self._offsets_tol):  # type: ignore[attr-defined]
             return c
+        return self._nearest_edge_point(l)
+
+    def _project_outside(self, l: NDArray[np.float64], d: list[float], worst: float) -> NDArray[np.float64]:
+        """:meth:`project_one` of a point (3,) outside the hull, given its facet distances as floats
+        (``worst`` = max(d) > tolerance): the most violated facet's projection in plain floats, else
+        the nearest edge point."""
+        n0, n1, n2 = self._normals_list[d.index(worst)]  # type: ignore[attr-defined]
+        l0, l1, l2 = l.tolist()
+        c0, c1, c2 = l0 - worst * n0, l1 - worst * n1, l2 - worst * n2
+        for a, b, e, o in self._facet_rows:  # type: ignore[attr-defined]
+            if a * c0 + b * c1 + e * c2 > o:
+                return self._nearest_edge_point(l)
+        return np.array((c0, c1, c2))
+
+    def _nearest_edge_point(self, l: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The nearest of the clamped projections of l (3,) onto every edge (covers the vertices)."""
         s = np.minimum(np.maximum((self._edge_ab @ l - self._edge_a_ab) * self._edge_inv_ab2, 0.0), 1.0)  # type: ignore[attr-defined]
         e = self.edge_a + s[:, None] * self._edge_ab  # type: ignore[attr-defined]
         return e[int(((e - l) ** 2).sum(axis=1).argmin())]
@@ -237,14 +256,16 @@ class ActuationRanges:
     def project_one(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """:meth:`project` for one finite posture (9,), unchecked: one product tests all facets and
         only segments outside their hull are projected. Returns ``q`` itself (no copy) when q is in Q."""
-        d = (self._facets @ q - self._offsets).reshape(N_SEGMENTS, self._n_facets)  # type: ignore[attr-defined]
+        d = (self._facets @ q - self._offsets).tolist()  # type: ignore[attr-defined]
+        nf = self._n_facets  # type: ignore[attr-defined]
         out = q
-        for i, worst in enumerate(np.maximum.reduce(d, axis=1).tolist()):
+        for i, h in enumerate(self.hulls):
+            row = d[i * nf : i * nf + len(h.offsets)]
+            worst = max(row)
             if worst > _TOL:
                 if out is q:
                     out = q.copy()
-                h = self.hulls[i]
-                out[3 * i : 3 * i + 3] = h.project_one(q[3 * i : 3 * i + 3], d[i, : len(h.offsets)])
+                out[3 * i : 3 * i + 3] = h._project_outside(q[3 * i : 3 * i + 3], row, worst)
         return out
 
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -18,6 +18,8 @@ spinning BLAS thread pool.
   and on both held-out sets (``experiments.babble.run_trial``), after the modules are imported;
   fastest of ``repeats`` (3). Target (issue 10) <= 5 s on one core. ``cc_trial_cpu_s`` and
   ``cc_trial_wall_s`` list every repeat.
+* reference_s: CPU seconds of a fixed Python + small-numpy workload (:func:`reference_s`), measured
+  first: how fast the shared machine was during this benchmark.
 * cc_trial_plant_s: CPU seconds spent inside the plant's step/settle calls in one further,
   instrumented trial (the rest is the learner, exploration and bookkeeping); cc_plant_step_us: CPU
   time per plant.step there.
@@ -155,8 +157,25 @@ def bench_cc_trial(samples: int = 90_000, repeats: int = 3) -> dict[str, Any]:
     }
 
 
+def reference_s(repeats: int = 3) -> float:
+    """CPU seconds of a fixed workload of the kind the learner's loop is made of (a Python loop and
+    small numpy calls), fastest of ``repeats``: the speed of the machine at the time of the benchmark,
+    to compare benchmarks taken at different times on a shared machine."""
+    a = np.zeros(100)
+
+    def work() -> None:
+        s = 0
+        for i in range(3_000_000):
+            s += i * i
+        for _ in range(300_000):
+            np.multiply(a, 0.5, out=a)
+
+    return _best(work, repeats)[0]
+
+
 def _measure() -> dict[str, Any]:
-    out: dict[str, Any] = bench_updates()
+    out: dict[str, Any] = {"reference_s": reference_s()}
+    out.update(bench_updates())
     out.update(bench_cc_trial())
     out["timing"] = ("process CPU time of the single-threaded loop (OPENBLAS_NUM_THREADS=1), fastest of 3 repeats "
                      "(= wall time on a dedicated core); *_wall and cc_trial_wall_s are wall times, longer when other jobs share the cores")

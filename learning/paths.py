@@ -38,11 +38,12 @@ def step_towards(current: NDArray[np.float64], goal: NDArray[np.float64], step: 
         (next point, reached): ``goal`` itself (a copy) and True when it was not farther than
         ``step``; otherwise current + step * unit(goal - current) and False.
     """
-    diff = goal - current
-    dist = math.sqrt(float(diff @ diff))
+    c, g = current.tolist(), goal.tolist()  # plain floats: a 3- or 9-vector per sample (hot loop)
+    dist = math.dist(c, g)
     if dist <= step:
         return goal.copy(), True
-    return current + (step / dist) * diff, False
+    f = step / dist
+    return np.array([a + f * (b - a) for a, b in zip(c, g)]), False
 
 
 class Exploration:

@@ -272,7 +272,7 @@ def derive_grid_spec(
 
 def psi_point(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """:func:`psi` for a single finite point x (3,), without validation (hot loop of goal babbling)."""
-    x0, x1, x2 = float(x[0]), float(x[1]), float(x[2])
+    x0, x1, x2 = x.tolist() if isinstance(x, np.ndarray) else map(float, x)
     r = (x0 * x0 + x1 * x1 + x2 * x2) ** 0.5
     if r <= 0.0:
         raise ValueError("x: psi is undefined at the origin")

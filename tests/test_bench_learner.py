@@ -1,6 +1,6 @@
 """`bha bench learner` measures what it says: CPU-time rates of the learner and a (short) CC trial."""
 
-from experiments.bench_learner import bench_cc_trial, bench_updates
+from experiments.bench_learner import bench_cc_trial, bench_updates, reference_s
 
 
 def test_bench_updates_times_the_fused_and_the_separate_calls():
@@ -14,3 +14,7 @@ def test_bench_cc_trial_reports_the_fastest_cpu_repeat_and_the_plant_share():
     assert len(r["cc_trial_cpu_s"]) == len(r["cc_trial_wall_s"]) == 2
     assert r["cc_trial_s"] == min(r["cc_trial_cpu_s"])
     assert 0 < r["cc_trial_plant_s"] < max(r["cc_trial_cpu_s"]) * 2 and r["cc_plant_step_us"] > 0
+
+
+def test_reference_workload_is_timed():
+    assert 0 < reference_s(repeats=1) < 60
