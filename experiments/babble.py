@@ -5,8 +5,9 @@ Each trial: a fresh plant (seeded), X* and the held-out sets from the targets fi
 alternative: ``--regressor``, ``--rate-half-life``, ``--radius``, learning/README.md), an evaluation on
 the K = 120 targets every ``eval_every`` samples, at ``--eval-at`` and at the end; at the end the
 held-out sets (``--heldout`` points each of inside and outside) and the Cartesian feedback protocol of
-Sec. IV-C on X* and on the held-out sets. The learner is saved as npz. Results folder: config.json, grid.json, results.json, table.txt, report.md (the run's row of the
-learner comparison, experiments.compare, and the per-trial table), trial_<i>_seed<S>.npz (learner),
+Sec. IV-C on X* and on the held-out sets. The learner is saved as npz. Results folder: config.json,
+grid.json, results.json, table.txt, report.md (the run's row of the learner comparison,
+experiments.compare, and the per-trial table), trial_<i>_seed<S>.npz (learner),
 trial_<i>_seed<S>_curves.npz (raw arrays), curves.png (Fig. 5), histograms.png (Fig. 7/9),
 samples.png (Fig. 6); trial_<i>_seed<S>_result.{json,npz} (the trial's complete result, read back by
 ``--resume``). Every write is atomic (bha_twin.io).

@@ -8,7 +8,7 @@ spinning BLAS thread pool.
 
 * updates_per_s: learner samples per CPU second of the local-linear map (Sec. III-D) as goal
   babbling runs it: an update on one sample and the prediction of the next command, one
-  ``update_predict`` call, with a realistic number of prototypes (~the size after a 90 000-sample
+  ``update_predict`` call, with a realistic number of prototypes (155, the size after a 90 000-sample
   CC trial), inputs spread over the workspace, no insertions during the timing; fastest of 3.
   Target (issue 10) >= 40 000 /s. ``updates_per_s_separate``: the same pairs as two calls
   (``update_unchecked`` then ``predict_unchecked``).
@@ -39,10 +39,11 @@ import numpy as np
 from learning.llm import LocalLinearMap
 
 
-def _workspace_map(n_prototypes: int = 115, seed: int = 0) -> tuple[LocalLinearMap, np.ndarray]:
-    """A map with ~n d-separated prototypes over a psi box like the CC workspace, plus test inputs."""
+def _workspace_map(n_prototypes: int = 155, seed: int = 0) -> tuple[LocalLinearMap, np.ndarray]:
+    """A map with n d-separated prototypes over the psi box of a 90 000-sample CC trial's prototypes on
+    the packaged X* (measured: 143-166 prototypes in r 0.75-0.93, angles 0.81-2.35), plus test inputs."""
     rng = np.random.default_rng(seed)
-    lo, hi = np.array([0.80, 1.0, 1.0]), np.array([0.87, 2.14, 2.14])
+    lo, hi = np.array([0.76, 0.85, 0.85]), np.array([0.92, 2.3, 2.3])
     m = LocalLinearMap((lo + hi) / 2, np.full(9, 0.225), radius=0.1)
     tries = 0
     while m.size < n_prototypes and tries < 100_000:
