@@ -110,14 +110,14 @@ class SensorDrift:
 
     * ``"cm"`` (default): q and o in centimetres. s is a 5 % (std) gain error of each length sensor
       acting on the whole measured length (about 1 cm on a ~21 cm bellow), o a 0.05 cm = 0.5 mm zero
-      shift. In metres: gain s, offset o / 100. Learning off then reaches 10.3 cm at T in expectation
-      over drift draws (the paper's 8-10 cm).
+      shift. In metres: gain s, offset o / 100. Learning off then reaches 10.5 cm at T in expectation
+      over drift draws on the CC plant (the paper's 8-10 cm).
     * ``"range"``: q in each bellow's range coordinates q~ = (q - lo) / (hi - lo), so o is a fraction
       of the bellow's range (~4 mm) and s scales the position within it. In metres:
       d(q) = q + beta [s (q - lo) + o (hi - lo)], i.e. gain s and offset o (hi - lo) - s lo.
-      Learning off: ~5.8 cm at T.
+      Learning off: 6.0 cm at T.
     * ``"m"``: q in metres, o ~ N(0, (5 cm)^2) on ~20 cm bellows with ~8 cm ranges; learning off
-      then reaches ~32 cm, about 3x the paper's.
+      then reaches 34 cm, about 3x the paper's.
 
     Attributes:
         gain: (9,) the PlantCondition gain [-] at beta = 1.

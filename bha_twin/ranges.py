@@ -44,7 +44,6 @@ TABLE1_AFTER = {
 }
 
 _TOL = 1e-12  # [m] slack of the half-space test; far below any physical length resolution
-_all = np.logical_and.reduce  # ndarray.all without its Python wrapper (the per-sample hot path)
 
 
 def ranges_path() -> Path:
@@ -102,17 +101,11 @@ class SegmentHull:
         """(..., 3) lengths -> (...,) True where inside (with ``tol`` [m] slack)."""
         return np.all(l @ self.normals.T <= self.offsets + tol, axis=-1)
 
-    def project_one(self, l: NDArray[np.float64], d: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
-        """:meth:`project` for one point (3,); ``d`` may pass its facet distances normals @ l - offsets (F,)."""
-        if d is None:
-            d = self.normals @ l - self.offsets
-        f = int(d.argmax())
-        if not d[f] > _TOL:
-            return l.copy()
-        c = l - d[f] * self.normals[f]
-        if _all(self.normals @ c <= self._offsets_tol):  # type: ignore[attr-defined]
-            return c
-        return self._nearest_edge_point(l)
+    def project_one(self, l: NDArray[np.float64]) -> NDArray[np.float64]:
+        """:meth:`project` for one point (3,)."""
+        d = (self.normals @ l - self.offsets).tolist()
+        worst = max(d)
+        return self._project_outside(l, d, worst) if worst > _TOL else l.copy()
 
     def _project_outside(self, l: NDArray[np.float64], d: list[float], worst: float) -> NDArray[np.float64]:
         """:meth:`project_one` of a point (3,) outside the hull, given its facet distances as floats
