@@ -205,6 +205,8 @@ def check(args: argparse.Namespace) -> None:
         except ValueError as exc:
             raise ValueError(f"--out: {exc}") from None
     else:
+        if args.survey < 1000:
+            raise ValueError(f"--survey: need an integer >= 1000 postures, got {args.survey}")
         c.check_ranges()
 
 

@@ -143,6 +143,7 @@ def _cases(f: dict[str, Path]) -> list[tuple[list[str], str, dict[str, str] | No
         (["babble", "--radius", "-0.1"], "--radius: need a finite number > 0", None),
         (["nonstationary", "fig10b", "--drift-units", "bogus"], "--drift-units: invalid choice: 'bogus'", None),
         (["targets", "build", "--survey", "0"], "--survey: need an integer >= 1", None),
+        (["targets", "build", "--survey", "999"], "--survey: need an integer >= 1000 postures, got 999", None),
         (["targets", "build", "--seed", "-1"], "--seed: need an integer in 0..", None),
         (["targets", "build", "--out", "/proc/t.json"], "--out: /proc/t.json is under /proc", None),
         (["targets", "show", "--out", str(f["text"])], f"--out: targets file {f['text']}: cannot read it as JSON", None),
