@@ -96,6 +96,17 @@ def positive_float(text: str) -> float:
     return value
 
 
+def fraction(text: str) -> float:
+    """A number in (0, 1] (forgetting factors)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"need a number in (0, 1], got {text!r}") from None
+    if not (math.isfinite(value) and 0.0 < value <= 1.0):
+        raise argparse.ArgumentTypeError(f"need a number in (0, 1], got {text!r}")
+    return value
+
+
 # ---- paths -----------------------------------------------------------------------------------------------
 def _kernel_fs(path: Path) -> str | None:
     """The kernel file system ``path`` lies on (after resolving links), or None."""
@@ -231,6 +242,15 @@ def read_targets(path: Path) -> np.ndarray:
     return x
 
 
+def check_targets_json(path: Path) -> Path:
+    """A targets file (X* and the held-out sets) as `bha targets build` writes it (learning.targets)."""
+    from learning.targets import load_targets
+
+    check_input_file(path)
+    load_targets(path)  # ValueError "targets file PATH: ..." naming what is wrong
+    return path
+
+
 def check_grid_file(path: Path) -> Path:
     """A grid.json (learning.workspace.GridSpec) as `bha babble --write-grid` writes it."""
     from learning.workspace import GridSpec
@@ -245,6 +265,7 @@ def check_grid_file(path: Path) -> Path:
 
 learner_file = _as_type(check_learner_file)
 targets_file = _as_type(read_targets)
+targets_json = _as_type(check_targets_json)
 grid_file = _as_type(check_grid_file)
 
 

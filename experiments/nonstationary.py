@@ -63,6 +63,8 @@ class NonstationaryConfig:
     settle_s: float = 20.0  # evaluation hold [s], [paper] IV-A
     grid_samples: int = 100_000  # random commands deriving the grid (experiments.babble.grid_for_plant)
     growth_step: float = 0.005  # gamma quantisation of the twin's scaled models [1]
+    targets: str = ""  # targets file of X* (learning.targets; "" = the packaged models/targets.json, named in config.json)
+    drift_units: str = "cm"  # reading of eq. (11)'s q, o: "cm" (s a gain on the whole length, o in cm), "range" (fractions of each bellow's range) or "m" (bha_twin.nonstationary.SensorDrift)
     workers: int | None = None  # processes (None = all cores)
     babbling: BabblingConfig = field(default_factory=BabblingConfig)
 
@@ -79,6 +81,10 @@ class NonstationaryConfig:
             raise ValueError(f"onset: need onset < samples, got {self.onset} >= {self.samples}")
         if self.onset % self.eval_every:
             raise ValueError(f"eval_every: must divide onset ({self.onset}) so that T_s is evaluated, got {self.eval_every}")
+        from bha_twin.nonstationary import DRIFT_UNITS
+
+        if self.drift_units not in DRIFT_UNITS:
+            raise ValueError(f"drift_units: choose one of {', '.join(DRIFT_UNITS)}, got {self.drift_units!r}")
         if not (np.isfinite(self.settle_s) and self.settle_s >= 0):
             raise ValueError(f"settle_s: need a finite value >= 0 s, got {self.settle_s}")
 
@@ -89,7 +95,7 @@ class NonstationaryConfig:
             return Nonstationarity(shrinking=ShrinkingRanges(ramp=ramp))
         if self.experiment == "fig10b":
             drift_seed = int(np.random.SeedSequence([trial_seed, 10_2]).generate_state(1)[0])
-            return Nonstationarity(drift=SensorDrift.from_seed(drift_seed, ramp=ramp))
+            return Nonstationarity(drift=SensorDrift.from_seed(drift_seed, ramp=ramp, units=self.drift_units))
         return Nonstationarity(growth=Growth(ramp=ramp))
 
     def eval_points(self) -> list[int]:
@@ -132,7 +138,7 @@ def default_grid(config: NonstationaryConfig) -> GridSpec:
     """The grid of experiments.babble.default_grid (from the stationary CC plant, first trial seed)."""
     from experiments.babble import TrialConfig, default_grid as babble_grid, default_plant_factory
 
-    tc = TrialConfig(plant="cc", seed=config.seed, grid_samples=config.grid_samples)
+    tc = TrialConfig(plant="cc", seed=config.seed, grid_samples=config.grid_samples, targets=config.targets)
     return babble_grid(tc, default_plant_factory("cc"))
 
 
@@ -386,6 +392,10 @@ def run_experiment(
     """All trials of ``config`` in parallel (explicit per-trial seeds); writes ``out`` if given."""
     from experiments.parallel import run_parallel, trial_seeds
 
+    if not config.targets:  # config.json names the targets file used
+        from experiments.babble import TrialConfig, targets_file
+
+        config = replace(config, targets=str(targets_file(TrialConfig())))
     grid = grid or default_grid(config)
     seeds = trial_seeds(config.seed, config.trials)
     ckpt = None

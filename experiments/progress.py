@@ -34,7 +34,7 @@ class PlantCost:
 
 
 COSTS = {  # idle machine
-    "cc": PlantCost(per_step=1.5e-4, per_sim_s=0.0, per_posture=8e-6),  # 90 000-sample CC trial: 14.5 s (bha bench learner)
+    "cc": PlantCost(per_step=5.5e-5, per_sim_s=0.0, per_posture=8e-6),  # 90 000-sample CC trial: ~5 s CPU (bha bench learner)
     "twin": PlantCost(per_step=7e-5, per_sim_s=2.7e-3, per_posture=0.0),  # main's trial: 76 s for 28 500 simulated s
 }
 FRAME_S = 0.055  # [s] one video frame: two camera views, markers, caption, encoding (main's babble video: 501 in 28-31 s)
@@ -108,9 +108,9 @@ def scaled(cost: PlantCost, factor: float) -> PlantCost:
     return PlantCost(cost.per_step * factor, cost.per_sim_s * factor, cost.per_posture * factor)
 
 
-def evaluations(samples: int, eval_every: int) -> int:
-    """Number of evaluations of a trial: at t = 0, every ``eval_every`` samples and at the end."""
-    return len(range(0, samples + 1, eval_every)) + (1 if samples % eval_every else 0)
+def evaluations(samples: int, eval_every: int, eval_at: tuple[int, ...] = ()) -> int:
+    """Number of evaluations of a trial: at t = 0, every ``eval_every`` samples, at ``eval_at`` and at the end."""
+    return len({*range(0, samples + 1, eval_every), samples, *(t for t in eval_at if t <= samples)})
 
 
 def _holds(cost: PlantCost, postures: int, seconds: float) -> float:
@@ -134,14 +134,13 @@ def trial_work(trial: Any, cost: PlantCost, batch: bool, targets: int = 120) -> 
 
     from learning.goal_babbling import GoalBabbler
 
-    n_eval = evaluations(trial.samples, trial.eval_every)
+    n_eval = evaluations(trial.samples, trial.eval_every, getattr(trial, "eval_at", ()))
     resume_s = inspect.signature(GoalBabbler.resume).parameters["seconds"].default  # the posture re-established after each
+    held = 2 * trial.heldout  # the inside and outside sets of the targets file (the packaged ones hold 1000 points each)
     work = trial.samples * (cost.per_step + cost.per_sim_s * trial.sample_period)
-    work += _holds(cost, n_eval * targets + trial.heldout, trial.settle_s) + _holds(cost, n_eval - 1, resume_s)
-    if trial.feedback:
-        work += (1 + len(trial.feedback_alphas)) * _feedback(cost, batch, trial, targets)
-    if batch:
-        work += _holds(cost, trial.grid_samples, 0.0)  # the grid is derived on this plant
+    work += _holds(cost, n_eval * targets + held, trial.settle_s) + _holds(cost, n_eval - 1, resume_s)
+    if trial.feedback:  # the protocol on the targets (every gain) and on the held-out sets (the first gain)
+        work += (1 + len(trial.feedback_alphas)) * _feedback(cost, batch, trial, targets) + (_feedback(cost, batch, trial, held) if held else 0.0)
     return work
 
 

@@ -79,7 +79,7 @@ class ReproduceConfig:
     videos: bool = True  # render videos on the twin (needs an OpenGL backend)
     babble_video_samples: int = 1000  # samples in the babbling video (from scratch, same seed as trial 0)
     video_every: int = 2  # a video frame every n-th sample
-    heldout: int = 500  # held-out random targets per trial (0 = none)
+    heldout: int = 500  # points of each held-out set of the targets file (inside, outside) per trial (0 = none)
     grid_samples: int = 100_000  # random commands deriving the target grid (CC plant)
     settle_s: float = 20.0  # [s] evaluation hold per target, Sec. IV-A (quick: 2 s)
     feedforward_s: float = 5.0  # [s] feedback protocol: feedforward hold, Sec. IV-C (quick: 1 s)

@@ -207,8 +207,11 @@ def report_sec4(config: Any, m: dict[str, Any], run_path: Path) -> tuple[str, li
         ["angular part after 1st evaluation", cm(PAPER_SEC4["angular_first_eval_m"]), *per_plant(lambda p: cm(summary(p, "angular_first_eval_m")))],
         ["angular part, final", cm(PAPER_SEC4["angular_final_m"]), *per_plant(lambda p: cm(summary(p, "angular_final_m")))],
         ["radial part, final", "—", *per_plant(lambda p: cm(summary(p, "radial_final_m")))],
-        ["held-out random targets, mean E^X", "—", *per_plant(lambda p: cm(summary(p, "heldout_mean_m")))],
     ]
+    for fb, label in (("", "feedforward"), ("feedback_", "feedback")):  # the targets file's held-out sets (learning.targets)
+        for h in ("inside", "outside"):
+            for k in ("mean", "median", "max"):
+                dist.append([f"held-out {h} X*, {label}: {k} E^X", "—", *per_plant(lambda p, key=f"{fb}heldout_{h}_{k}_m": cm(summary(p, key)))])
     corrs = [
         ["failure correlation C, feedforward", corr(np.mean(P["ff_failure_corr"])), *per_plant(lambda p: corr(agg(pm[p]["table3"], "ff_failure_corr")))],
         ["failure correlation C, feedback", corr(np.mean(P["fb_failure_corr"])), *per_plant(lambda p: corr(agg(pm[p]["table3"], "fb_failure_corr")))],

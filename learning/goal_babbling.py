@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Callable
+from typing import Callable, Iterable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from learning.llm import LocalLinearMap
+from learning.regressor import Regressor
 from learning.paths import GOAL, Exploration
 from learning.perturbation import Perturbation
 from learning.plant import Observation, Plant
@@ -54,6 +54,11 @@ class BabblingConfig:
     # nonstationarity (Sec. V) for less end-of-run fluctuation.
     rate_half_life: float | None = None
     rate_floor: float = 0.0
+    # Regressor of g (learning.regressor; "llm" = paper: gradient step of Sec. III-D; "rls" = the same
+    # local-linear map, each local model fitted by recursive least squares, learning.rls).
+    regressor: str = "llm"
+    rls_forgetting: float = 0.999  # beta of learning.rls [-] per fully responsible sample
+    rls_prior: float = 1.0  # initial P_k = prior I of learning.rls
 
     def __post_init__(self) -> None:
         for name in ("delta_psi", "delta_q", "radius", "rate"):
@@ -72,6 +77,21 @@ class BabblingConfig:
             raise ValueError(f"rate_half_life: need None or a finite number of samples > 0, got {self.rate_half_life!r}")
         if not (math.isfinite(self.rate_floor) and self.rate_floor >= 0):
             raise ValueError(f"rate_floor: need a finite value >= 0, got {self.rate_floor!r}")
+        from learning.regressor import REGRESSORS
+
+        if self.regressor not in REGRESSORS:
+            raise ValueError(f"regressor: unknown kind {self.regressor!r}; choose one of {', '.join(REGRESSORS)}")
+        if not (math.isfinite(self.rls_forgetting) and 0.0 < self.rls_forgetting <= 1.0):
+            raise ValueError(f"rls_forgetting: need 0 < beta <= 1, got {self.rls_forgetting!r}")
+        if not (math.isfinite(self.rls_prior) and self.rls_prior > 0):
+            raise ValueError(f"rls_prior: need a finite value > 0, got {self.rls_prior!r}")
+
+    def make_regressor(self, center: ArrayLike, offset: ArrayLike) -> "Regressor":
+        """The configured inverse estimate, constant ``offset`` with its first local model at ``center``."""
+        from learning.regressor import make_regressor
+
+        options = {"forgetting": self.rls_forgetting, "prior": self.rls_prior} if self.regressor == "rls" else {}
+        return make_regressor(self.regressor, center, offset, self.radius, **options)
 
     def rate_at(self, t: int) -> float:
         """Learning rate of sample t: eta (paper), or the optional schedule."""
@@ -130,7 +150,8 @@ class GoalBabbler:
         obs = plant.reset()
         self.q_home = np.asarray(plant.q_home, dtype=np.float64).copy()
         self.psi_home = psi_point(obs.x)
-        self.llm = LocalLinearMap(self.psi_home, self.q_home, radius=config.radius)
+        self._llm = config.make_regressor(self.psi_home, self.q_home)  # the inverse estimate g (learning.regressor)
+        self._pending: tuple | None = None  # the last sample's update, applied with the next prediction (see llm)
         self.exploration = Exploration(
             targets_psi, self.psi_home, self.q_home, config.delta_psi, config.delta_q, config.p_home, rng_path
         )
@@ -152,15 +173,39 @@ class GoalBabbler:
         self._prev_psi = self.psi_home
         self._prev_q = np.asarray(obs.q, dtype=np.float64)
 
+    @property
+    def llm(self) -> "Regressor":
+        """The inverse estimate g, with every sample so far learned (a pending update is applied first)."""
+        self._apply_pending()
+        return self._llm
+
+    def _apply_pending(self) -> None:
+        if self._pending is not None:
+            pending, self._pending = self._pending, None
+            self._llm.update_unchecked(*pending)
+
+    @llm.setter
+    def llm(self, value: "Regressor") -> None:
+        self._llm, self._pending = value, None
+
     def step(self) -> Observation:
-        """One sample of goal babbling (eq. 3); returns the plant's observation."""
+        """One sample of goal babbling (eq. 3); returns the plant's observation.
+
+        The update on this sample's (psi_t, q_t) is applied at the start of the next step, in one pass
+        with the next prediction (``update_predict``), or whenever :attr:`llm` is read: the same
+        sequence of updates and predictions, so the same numbers (to round-off), at one pass over the
+        local models per sample instead of two.
+        """
         mode, v = self.exploration.next(self._prev_q_star)
         if mode == GOAL:
             target: NDArray[np.float64] | None = v
-            q_star = self.llm.predict_unchecked(v) + self.perturbation(v)
+            pending, self._pending = self._pending, None
+            g = self._llm.predict_unchecked(v) if pending is None else self._llm.update_predict(*pending, v)
+            q_star = g + self.perturbation(v)
         else:
             target = None
             q_star = v
+            self._apply_pending()
             self.stats.home_samples += 1
         obs = self.plant.step(q_star)
         self.perturbation.step()
@@ -171,7 +216,7 @@ class GoalBabbler:
             if self.config.max_weight is not None and w > self.config.max_weight:
                 w = self.config.max_weight
             rate = self.config.rate if self.config.rate_half_life is None else self.config.rate_at(self.t)
-            self.llm.update_unchecked(psi_t, q_t, w, rate)
+            self._pending = (psi_t, q_t, w, rate)
             self.stats.weight_sum += w
         self._prev_target = target
         self._prev_psi = psi_t
@@ -247,7 +292,8 @@ class GoalBabbler:
             raise ValueError(f"state: babbling config {st['config']} differs from this babbler's {self.config.to_dict()}")
         m = self.q_home.size
         stats = require(st["stats"], ("samples", "home_samples", "saturated", "weight_sum", "history_x"), "BabblingStats")
-        self.llm.load_state_dict(st["llm"])  # type: ignore[arg-type]
+        self._pending = None
+        self._llm.load_state_dict(st["llm"])  # type: ignore[arg-type]
         self.exploration.load_state_dict(st["exploration"])  # type: ignore[arg-type]
         self.perturbation.load_state_dict(st["perturbation"])  # type: ignore[arg-type]
         self.record_every = int(st["record_every"])  # type: ignore[arg-type]
@@ -277,8 +323,10 @@ class GoalBabbler:
         progress: Callable[[int], None] | None = None,
         progress_every: int = 0,
         resumed: bool = False,
+        eval_at: Iterable[int] = (),
     ) -> None:
-        """Run ``samples`` samples; call ``hook(t, self)`` at t = 0, every ``eval_every`` and at the end.
+        """Run ``samples`` samples; call ``hook(t, self)`` at t = 0, every ``eval_every``, at every
+        absolute sample count in ``eval_at`` (e.g. 30 000 besides the paper's every 9000) and at the end.
 
         After each hook call except the last the plant is :meth:`resume` d, so a hook may move the
         plant freely (evaluations, Sec. IV-A: "learning was interrupted").
@@ -297,6 +345,9 @@ class GoalBabbler:
         if int(progress_every) != progress_every or progress_every < 0:
             raise ValueError(f"progress_every: need an integer >= 0, got {progress_every}")
         end = self.t + int(samples)
+        extra = sorted({int(t) for t in eval_at})
+        if any(t < 1 for t in extra):
+            raise ValueError(f"eval_at: need sample counts >= 1, got {sorted(eval_at)}")
         if hook is not None or resumed:
             if hook is not None and not resumed:
                 hook(self.t, self)
@@ -304,7 +355,7 @@ class GoalBabbler:
                 self.resume()
         every = int(progress_every) if progress is not None else 0
         while self.t < end:
-            stop = min(end, (self.t // eval_every + 1) * eval_every)
+            stop = min(end, (self.t // eval_every + 1) * eval_every, *(t for t in extra if t > self.t))
             if every:
                 while self.t < stop:
                     self.step()

@@ -59,6 +59,8 @@ def files(tmp_path_factory) -> dict[str, Path]:
         "nan": d / "nan.npy",
         "shape": d / "shape.npy",
         "grid_bad": d / "grid.json",
+        "targets_nan": d / "targets_nan.json",
+        "targets_shape": d / "targets_shape.json",
         "afile": d / "afile",
         "empty": d / "empty",
         "corrupt_run": d / "corrupt_run",
@@ -75,6 +77,11 @@ def files(tmp_path_factory) -> dict[str, Path]:
     np.save(f["nan"], np.array([[0.0, 0.0, 0.8], [np.nan, 0.0, 0.8]]))
     np.save(f["shape"], np.zeros((4, 2)))
     f["grid_bad"].write_text("{ not json")
+    from experiments.targets import targets_path
+
+    doc = json.loads(targets_path().read_text())
+    f["targets_nan"].write_text(json.dumps({**doc, "inside": [[float("nan"), 0.0, 0.8], *doc["inside"][1:]]}))
+    f["targets_shape"].write_text(json.dumps({**doc, "targets": doc["targets"][:-1]}))
     f["afile"].write_text("x")
     f["empty"].mkdir()
     f["corrupt_run"].mkdir()
@@ -115,6 +122,31 @@ def _cases(f: dict[str, Path]) -> list[tuple[list[str], str, dict[str, str] | No
         (["evaluate", L, "--targets", str(f["nan"])], "--targets: " + str(f["nan"]) + " contains NaN", None),
         (["evaluate", L, "--targets", str(f["shape"])], "--targets: " + str(f["shape"]) + " has shape (4, 2)", None),
         (["evaluate", L, "--targets", str(f["text"])], "--targets: " + str(f["text"]) + " is not a .npy", None),
+    ]
+    # 4b. targets files of X* and the held-out sets (babble, nonstationary) and the issue-10 learner options
+    for argv in (["babble", "--quick"], ["nonstationary", "fig10b", "--quick", "--plant", "cc"]):
+        cases += [
+            ([*argv, "--targets", str(f["targets_nan"])], f"--targets: targets file {f['targets_nan']}: 'inside' contains NaN", None),
+            ([*argv, "--targets", str(f["targets_shape"])], f"--targets: targets file {f['targets_shape']}: 'targets' must have shape (120, 3)", None),
+            ([*argv, "--targets", str(f["text"])], f"--targets: targets file {f['text']}: cannot read it as JSON", None),
+            ([*argv, "--targets", str(f["empty"] / "none.json")], f"--targets: no such file: {f['empty'] / 'none.json'}", None),
+        ]
+    cases += [
+        (["babble", "--regressor", "bogus"], "--regressor: invalid choice: 'bogus'", None),
+        (["babble", "--quick", "--eval-at", "5000"], "--eval-at: need sample counts in 1..samples (3000)", None),
+        (["babble", "--eval-at", "0"], "--eval-at: need an integer >= 1, got '0'", None),
+        (["babble", "--rls-forgetting", "0"], "--rls-forgetting: need a number in (0, 1], got '0'", None),
+        (["babble", "--rls-forgetting", "1.5"], "--rls-forgetting: need a number in (0, 1], got '1.5'", None),
+        (["babble", "--rls-forgetting", "nan"], "--rls-forgetting: need a number in (0, 1]", None),
+        (["babble", "--rls-prior", "-1"], "--rls-prior: need a finite number > 0", None),
+        (["babble", "--rate-half-life", "0"], "--rate-half-life: need a finite number > 0", None),
+        (["babble", "--radius", "-0.1"], "--radius: need a finite number > 0", None),
+        (["nonstationary", "fig10b", "--drift-units", "bogus"], "--drift-units: invalid choice: 'bogus'", None),
+        (["targets", "build", "--survey", "0"], "--survey: need an integer >= 1", None),
+        (["targets", "build", "--survey", "999"], "--survey: need an integer >= 1000 postures, got 999", None),
+        (["targets", "build", "--seed", "-1"], "--seed: need an integer in 0..", None),
+        (["targets", "build", "--out", "/proc/t.json"], "--out: /proc/t.json is under /proc", None),
+        (["targets", "show", "--out", str(f["text"])], f"--out: targets file {f['text']}: cannot read it as JSON", None),
     ]
     # 5. zero samples, everywhere
     for argv in (["babble"], ["main"], ["reproduce", "sec4"], ["nonstationary", "fig10a"], ["sweep", "delays"], ["render", "babble"], ["bench", "trial"]):

@@ -39,10 +39,16 @@ def test_plant_default_is_shown_everywhere():
 
 
 def test_targets_is_a_file_of_targets_wherever_it_exists():
+    """--targets is never a count: a .npy of (N, 3) targets (evaluate) or a targets file of X* and the
+    held-out sets (babble, nonstationary), and its help says which."""
+    kinds = {}
     for name in COMMANDS:
         for action in _subparser(name)._actions:
             if "--targets" in action.option_strings:
-                assert ".npy" in action.help and action.metavar == "FILE.npy", name
+                assert action.metavar in ("FILE.npy", "FILE.json"), name
+                assert (".npy" in action.help) if action.metavar == "FILE.npy" else ("bha targets build" in action.help), name
+                kinds[name] = action.metavar
+    assert kinds == {"evaluate": "FILE.npy", "babble": "FILE.json", "nonstationary": "FILE.json"}
 
 
 def test_reproduce_help_names_every_accepted_name():

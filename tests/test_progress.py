@@ -34,7 +34,7 @@ def test_a_trial_does_the_work_its_estimate_counts(plant, tmp_path):
                      feedback_config=FeedbackConfig(feedforward_s=0.4, feedback_s=0.4), feedback_alphas=(0.1,))
     tally = Tally()
     run_experiment(tc, MeteredFactory(plant_factory_for(tc), tally, COSTS[plant], every_s=0.0), progress=tally.log, workers=1)
-    expected = trial_work(tc, COSTS[plant], batch=plant == "cc")  # cc: includes deriving the grid on it
+    expected = trial_work(tc, COSTS[plant], batch=plant == "cc")
     assert tally.total == pytest.approx(expected, rel=1e-9)
     assert len(tally.lines) == evaluations(60, 30)
     assert reevaluation_work(tc, COSTS[plant], batch=plant == "cc") < expected
