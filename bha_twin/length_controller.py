@@ -83,8 +83,11 @@ class LengthController:
         self.ki_dt = self.dt / (gain * params.tau_cl)  # [bar/m] per update
         self.alpha = self.dt / (params.tau_filter + self.dt)
         # the latch compares with "<" on both sides; release is inclusive in the definition, hence nextafter
-        self._release = np.nextafter(params.release, np.inf)
-        self._deadband = params.deadband
+        # (9,) arrays: numpy combines two arrays faster than an array and a Python float (per-tick cost)
+        self._release = np.full(9, np.nextafter(params.release, np.inf))
+        self._deadband = np.full(9, params.deadband)
+        self._alpha = np.full(9, self.alpha)
+        self._zero = np.zeros(9)
         self.state = self.initial_state(np.zeros(9), np.zeros(9))
 
     def initial_state(self, pressure: NDArray[np.float64], q_meas: NDArray[np.float64]) -> ControllerState:
@@ -106,11 +109,11 @@ class LengthController:
         """One tick on ``state`` (default: the controller's own), in place; returns the set-points [bar]."""
         st = self.state if state is None else state
         qf = st.q_filt
-        qf += self.alpha * (q_meas - qf)
+        qf += self._alpha * (q_meas - qf)
         e = q_star - qf
         u_raw = st.integral + self.kp * e
         u = np.minimum(np.maximum(u_raw, self.p_min), self.p_max)
-        push = (u_raw - u) * e > 0.0  # saturated and the error asks for more in that direction
+        push = (u_raw - u) * e > self._zero  # saturated and the error asks for more in that direction
         ae = np.abs(e)
         # latch: a holding bellow keeps holding up to `release`, a moving one starts below `deadband`
         st.holding = ae < np.where(st.holding, self._release, self._deadband)

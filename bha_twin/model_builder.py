@@ -486,7 +486,10 @@ class Potentiometers:
 
     def measured(self, sensordata: NDArray[np.float64]) -> NDArray[np.float64]:
         """(..., 9) noise-free differenced per-bellow lengths [m]."""
-        return sensordata[..., self.slice] @ DIFFERENCE.T - self.hops
+        x = sensordata[..., self.slice]
+        q = x - self.hops
+        q[..., BELLOWS_PER_SEGMENT:] -= x[..., :-BELLOWS_PER_SEGMENT]  # = x @ DIFFERENCE.T, a third of the cost per tick
+        return q
 
 
 def _difference_matrix() -> NDArray[np.float64]:

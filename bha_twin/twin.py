@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import copy
 import functools
+import math
 import os
 from dataclasses import dataclass, replace
 from typing import Any, Callable
@@ -114,7 +115,7 @@ class _Ticks:
             else:
                 u = setpoint
             self.chambers = pneu.step(self.chambers, u, sd[..., bel] + zero, dt)
-            self.ctrl[...] = (self.chambers.p_abs - atm) * scale
+            np.multiply(np.subtract(self.chambers.p_abs, atm, out=self.ctrl), scale, out=self.ctrl)
             self.advance()
 
 
@@ -422,14 +423,13 @@ class TwinPlant:
         if d.warning.number.any():
             bad = [mujoco.mjtWarning(i).name for i in range(int(mujoco.mjtWarning.mjNWARNING)) if d.warning[i].number > 0]
             raise TwinInstabilityError(f"MuJoCo simulation unstable at t={d.time:.3f} s: warnings {bad}")
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        if not math.isfinite(d.qpos.sum() + d.qvel.sum()):  # a NaN or inf anywhere makes the sum non-finite
             raise TwinInstabilityError(f"MuJoCo simulation unstable at t={d.time:.3f} s: NaN/inf in the state")
 
     def _observe(self) -> Observation:
-        q = self._measure_lengths()
-        x = self.effector
-        if self.noise.marker_noise > 0:
-            x = x + self._rng.normal(0.0, self.noise.marker_noise, 3)
+        q_true, x_true = self.true_lengths, self.effector
+        q = q_true + self._tick_noise(1, self._rng)[0]
+        x = x_true + self._rng.normal(0.0, self.noise.marker_noise, 3) if self.noise.marker_noise > 0 else x_true.copy()
         saturated = self.controller.saturated()
         return Observation(
             q=q,
@@ -437,8 +437,8 @@ class TwinPlant:
             t=self.time,
             saturated=bool(saturated.any()),
             extra={
-                "q_true": self.true_lengths,
-                "x_true": self.effector,
+                "q_true": q_true,
+                "x_true": x_true,
                 "bellow_length": self.bellow_lengths,
                 "pressure": self.pressures,
                 "pressure_cmd": self.pressure_commands,

@@ -37,10 +37,13 @@ def _commands(plant: TwinPlant, samples: int, seed: int) -> np.ndarray:
 
 
 def _loop(config: ModelConfig, samples: int, seed: int = 0, repeats: int = 3) -> dict:
-    """Time ``samples`` plant steps, then the same number of raw ``mj_step`` calls on the same model.
+    """Time ``samples`` plant steps, then ``mj_step`` alone over the same stretch of motion.
 
-    The run is split into ``repeats`` equal chunks; the fastest chunk gives the reported rate (the least
-    disturbed by other processes), the median is reported too. Rates use the process CPU time.
+    The raw replay starts from the chunk's first state and holds each sample's last actuator forces for
+    the sample's physics steps: the same trajectory, hence the same solver work (physics at rest is
+    cheaper than in motion, so replaying from a resting state would flatter the raw rate). The run is
+    split into ``repeats`` equal chunks; the fastest chunk gives the reported rate (the least disturbed
+    by other processes), the median is reported too. Rates use the process CPU time.
     """
     plant = TwinPlant(seed=seed, config=config)
     plant.reset()
@@ -49,15 +52,25 @@ def _loop(config: ModelConfig, samples: int, seed: int = 0, repeats: int = 3) ->
     chunk = max(1, samples // repeats)
     cpu_rates, wall_rates, raw_rates = [], [], []
     m, d = plant.model, plant.data
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION
+    start, ctrl = np.empty(mujoco.mj_stateSize(m, spec)), np.empty((chunk, m.nu))
     for a in range(0, chunk * repeats, chunk):
+        mujoco.mj_getState(m, d, start, spec)
         c0, w0 = time.process_time(), time.perf_counter()
         for k in range(a, a + chunk):
             plant.step(cmds[k])
+            ctrl[k - a] = d.ctrl
         cpu_rates.append(chunk / max(time.process_time() - c0, 1e-9))
         wall_rates.append(chunk / (time.perf_counter() - w0))
+        end = np.empty_like(start)
+        mujoco.mj_getState(m, d, end, spec)
+        mujoco.mj_setState(m, d, start, spec)
         c0 = time.process_time()
-        mujoco.mj_step(m, d, nstep=chunk * physics_per_sample)  # physics alone, from where the loop ended
+        for k in range(chunk):
+            d.ctrl[:] = ctrl[k]
+            mujoco.mj_step(m, d, nstep=physics_per_sample)
         raw_rates.append(chunk / max(time.process_time() - c0, 1e-9))
+        mujoco.mj_setState(m, d, end, spec)  # the plant goes on from where its own loop ended
     best, raw = max(cpu_rates), max(raw_rates)
     T = plant.sample_period
     return {
