@@ -1,16 +1,26 @@
-"""Why the failure correlation C stays high after the paper's feedback protocol on the CC plant.
+"""Why the failure correlation C stays high after the paper's feedback protocol (CC plant or twin).
 
-``python -m experiments.feedback_diagnosis --learner results/.../trial_0_seed0.npz [--json]``
+``python -m experiments.feedback_diagnosis --learner results/.../trial_0_seed0.npz [--plant twin] [--json]``
 
 One learned map, the paper's protocol (5 s feedforward, then 15 s at 5 Hz, alpha = 0.02, Sec. IV-C)
 on the K = 120 targets of the targets file, and variants that each change one thing:
 
 * ``unreachable``: the grid's outer layer 2 cm beyond the file's (targets outside the reach);
+* ``interior``: the opposite, the grid 1 cm inside the reach's radial edges and at 0.8 x its ring angles
+  (X* spans the whole reach, so its edge targets need commands at the limits of Q);
 * ``noise``: the CC plant with robot-like sensor noise (1 mm lengths, 2 mm effector, Sec. II-B),
   so that residuals are no longer deterministic;
 * ``alpha_0.1``: gain 0.1 (the integrator's leftover (1 - alpha)^75: 22 % -> 0.04 %);
 * ``feedback_60s``: the same gain for 60 s instead of 15 s;
 * ``psi_space``: the integrator acting on psi instead of x (learning.feedback ``space``).
+
+On the twin (``--plant twin``, a learner trained on the twin) ``noise`` switches the sensor noise *off*
+instead (the twin has it by default), ``unreachable`` is left out (the CC rows answer it), and two rows
+test the length controller:
+
+* ``no_band``: no in-position latch (deadband = release = 0): the PI controller integrates every
+  error, so sub-millimetre corrections of the feedback loop are not held back by the 0.6 / 1.5 mm band;
+* ``no_band_alpha_0.1``: both.
 
 Each row: feedforward and feedback mean / median [m] and C (eq. 10) after feedback, and the share of
 targets whose last command is outside Q (saturated).
@@ -33,30 +43,64 @@ from learning.workspace import GridSpec, grid_layer, target_grid
 
 
 def _row(learner, plant, X, central, cfg: FeedbackConfig) -> dict[str, Any]:
-    fb = run_feedback(learner, plant, X, cfg, batch=True)
+    from bha_twin.cc_plant import CCPlant
+    from bha_twin.ranges import ActuationRanges
+
+    # all targets at once on the stateless CC plant; one after the other on the twin, as evaluations do
+    fb = run_feedback(learner, plant, X, cfg, batch=isinstance(plant, CCPlant))
     pf = performance(fb.reached.x_star, fb.reached.x, fb.reached.q_star, fb.reached.q, central)
     ff = performance(fb.feedforward.x_star, fb.feedforward.x, fb.feedforward.q_star, fb.feedforward.q, central)
-    sat = np.abs(plant.ranges.project(fb.reached.q_star) - fb.reached.q_star).max(axis=1) > 1e-9
+    ranges = plant.ranges if isinstance(plant, CCPlant) else ActuationRanges.load()  # the twin's measured Q
+    sat = np.abs(ranges.project(fb.reached.q_star) - fb.reached.q_star).max(axis=1) > 1e-9
     return {"feedforward_mean_m": ff.mean, "feedforward_C": ff.failure_corr, "mean_m": pf.mean, "median_m": pf.median,
             "C": pf.failure_corr, "saturated_fraction": float(sat.mean()), "diverged": int(fb.diverged.sum())}
 
 
-def diagnose(learner_path: Path, targets: Path | None = None) -> dict[str, dict[str, Any]]:
-    from bha_twin.cc_plant import CCPlant
+def diagnose(learner_path: Path, targets: Path | None = None, plant: str = "cc") -> dict[str, dict[str, Any]]:
     from experiments.targets import targets_path
 
     g = LocalLinearMap.load(learner_path)
     ts = load_targets(targets or targets_path())
     central = grid_layer(ts.grid) == 1
     paper = FeedbackConfig()
+    if plant == "twin":
+        return _diagnose_twin(g, ts, central, paper)
+    from bha_twin.cc_plant import CCPlant
+
     wide = GridSpec(radii=(ts.grid.radii[0], ts.grid.radii[1], ts.grid.radii[2] + 0.02), polar=ts.grid.polar)
     return {
         "paper": _row(g, CCPlant(), ts.targets, central, paper),
         "unreachable": _row(g, CCPlant(), target_grid(wide), central, paper),
+        "interior": _row(g, CCPlant(), target_grid(interior_grid(ts.grid)), central, paper),
         "noise": _row(g, CCPlant(q_noise_std=0.001, x_noise_std=0.002, seed=1), ts.targets, central, paper),
         "alpha_0.1": _row(g, CCPlant(), ts.targets, central, replace(paper, alpha=0.1)),
         "feedback_60s": _row(g, CCPlant(), ts.targets, central, replace(paper, feedback_s=60.0)),
         "psi_space": _row(g, CCPlant(), ts.targets, central, replace(paper, space="psi")),
+    }
+
+
+def interior_grid(grid: GridSpec, margin: float = 0.01, polar_scale: float = 0.8) -> GridSpec:
+    """The grid ``margin`` [m] inside its inner and outer layers, ring angles x ``polar_scale``."""
+    r1, r2, r3 = grid.radii
+    return GridSpec(radii=(r1 + margin, r2, r3 - margin), polar=tuple(polar_scale * t for t in grid.polar), azimuth0=grid.azimuth0)
+
+
+def _diagnose_twin(g: LocalLinearMap, ts, central: np.ndarray, paper: FeedbackConfig) -> dict[str, dict[str, Any]]:
+    """The twin's rows, each from the home posture of a fresh plant (seed 0)."""
+    from bha_twin.length_controller import ControllerParams
+    from bha_twin.twin import NoiseParams, TwinPlant
+
+    X = ts.targets
+    no_band = ControllerParams(deadband=0.0, release=0.0)
+    return {
+        "paper": _row(g, TwinPlant(), X, central, paper),
+        "interior": _row(g, TwinPlant(), target_grid(interior_grid(ts.grid)), central, paper),
+        "noise_off": _row(g, TwinPlant(noise=NoiseParams(0.0, 0.0)), X, central, paper),
+        "alpha_0.1": _row(g, TwinPlant(), X, central, replace(paper, alpha=0.1)),
+        "feedback_60s": _row(g, TwinPlant(), X, central, replace(paper, feedback_s=60.0)),
+        "psi_space": _row(g, TwinPlant(), X, central, replace(paper, space="psi")),
+        "no_band": _row(g, TwinPlant(controller=no_band), X, central, paper),
+        "no_band_alpha_0.1": _row(g, TwinPlant(controller=no_band), X, central, replace(paper, alpha=0.1)),
     }
 
 
@@ -66,9 +110,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = c.Parser(prog="python -m experiments.feedback_diagnosis", description=__doc__.splitlines()[0])
     parser.add_argument("--learner", type=c.learner_file, required=True, help="learner npz of a bha babble trial")
     parser.add_argument("--targets", type=c.targets_json, default=None, help="targets file (default: the packaged one)")
+    parser.add_argument("--plant", choices=("cc", "twin"), default="cc", help="plant the protocol runs on")
     parser.add_argument("--json", action="store_true", help="print JSON")
     args = parser.parse_args(argv)
-    rows = diagnose(args.learner, args.targets)
+    rows = diagnose(args.learner, args.targets, args.plant)
     if args.json:
         print(json.dumps(rows))
     else:
