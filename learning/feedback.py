@@ -125,28 +125,62 @@ def run_feedback(
     ff_x, ff_q, ff_qs = np.empty((n, 3)), np.empty((n, m)), np.empty((n, m))
     diverged = np.zeros(n, dtype=bool)
     for k in range(n):
-        q0 = learner.predict(psi(xs[k]))
-        obs = plant.settle(q0, seconds=config.feedforward_s)
-        ff_x[k], ff_q[k], ff_qs[k] = obs.x, obs.q, q0
-        best_err = float(np.linalg.norm(xs[k] - obs.x))
-        e0 = max(best_err, config.divergence_floor)
-        x_hat = xs[k].copy()
-        q_cmd = best_cmd = q0
+        loop = FeedbackLoop(learner, xs[k], config)
+        obs = plant.settle(loop.command, seconds=config.feedforward_s)
+        ff_x[k], ff_q[k], ff_qs[k] = obs.x, obs.q, loop.command
+        loop.start(obs.x)
         for t in range(steps):
-            e = xs[k] - obs.x
-            err = float(np.linalg.norm(e))
-            if err < best_err:
-                best_err, best_cmd = err, q_cmd
-            if err > config.divergence_factor * e0 or np.linalg.norm(x_hat - xs[k]) > config.max_shift:
+            q_cmd = loop.update(obs.x)
+            if loop.diverged:
                 diverged[k] = True
-                q_cmd = best_cmd
-                obs = plant.settle(best_cmd, seconds=(steps - t) * plant.sample_period)
+                obs = plant.settle(q_cmd, seconds=(steps - t) * plant.sample_period)
                 break
-            x_hat = _shift(x_hat, xs[k], obs.x, config)
-            q_cmd = learner.predict(psi(x_hat))
             obs = plant.step(q_cmd)
-        out_x[k], out_q[k], out_qs[k] = obs.x, obs.q, q_cmd
+        out_x[k], out_q[k], out_qs[k] = obs.x, obs.q, loop.command
     return FeedbackResult(Reached(xs, out_x, out_qs, out_q), Reached(xs, ff_x, ff_qs, ff_q), diverged, steps)
+
+
+class FeedbackLoop:
+    """The Sec. IV-C protocol for one target x* (3,) [m], one sample at a time: what :func:`run_feedback`
+    runs per target, for callers that own the sample loop (e.g. a policy in an environment).
+
+    ``command`` is q0 = g(psi(x*)) until :meth:`start` is called with the position reached after the
+    feedforward hold; from then on each :meth:`update` with the latest measured position returns the
+    next command. On divergence (see the module docstring) ``diverged`` becomes True and the command
+    stays the best one observed.
+    """
+
+    def __init__(self, learner: LocalLinearMap, x_star: NDArray[np.float64], config: FeedbackConfig = FeedbackConfig()) -> None:
+        self.learner, self.x_star, self.config = learner, x_star, config
+        self.command: NDArray[np.float64] = learner.predict(psi(x_star))
+        self.diverged = False
+        self.started = False
+
+    def start(self, x: NDArray[np.float64]) -> None:
+        """Begin the loop at the position x (3,) [m] reached with the feedforward command."""
+        self.best_err = float(np.linalg.norm(self.x_star - x))
+        self.e0 = max(self.best_err, self.config.divergence_floor)
+        self.x_hat = self.x_star.copy()
+        self.best_cmd = self.command
+        self.started = True
+
+    def update(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """One feedback sample on the measured position x (3,) [m]: the command (9,) [m] to send next."""
+        if not self.started:
+            raise ValueError("update: call start() with the feedforward position first")
+        if self.diverged:
+            return self.command
+        c = self.config
+        err = float(np.linalg.norm(self.x_star - x))
+        if err < self.best_err:
+            self.best_err, self.best_cmd = err, self.command
+        if err > c.divergence_factor * self.e0 or np.linalg.norm(self.x_hat - self.x_star) > c.max_shift:
+            self.diverged = True
+            self.command = self.best_cmd
+            return self.command
+        self.x_hat = _shift(self.x_hat, self.x_star, x, c)
+        self.command = self.learner.predict(psi(self.x_hat))
+        return self.command
 
 
 def _run_batch(learner: LocalLinearMap, plant: Plant, xs: NDArray[np.float64], config: FeedbackConfig, steps: int) -> FeedbackResult:
