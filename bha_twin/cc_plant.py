@@ -93,6 +93,10 @@ class CCPlant:
         self.q_home: NDArray[np.float64] = condition.drift(self.ranges.project(self.geometry.q_home))
         self._drifting = bool(np.any(condition.drift_gain != 0.0) or np.any(condition.drift_offset != 0.0))
 
+    def reseed(self, seed: int) -> None:
+        """Restart the sensor-noise generator from ``seed`` (an environment's episode: plant state untouched)."""
+        self._rng = np.random.default_rng(seed)
+
     def get_state(self) -> CCState:
         return CCState(self.t, self.q_true.copy(), copy.deepcopy(self._rng.bit_generator.state))
 

@@ -2,11 +2,15 @@
 
 The OpenGL backend must be chosen before ``mujoco`` is first imported (MuJoCo and PyOpenGL read
 ``MUJOCO_GL`` / ``PYOPENGL_PLATFORM`` at import), so :func:`select_gl_backend` probes candidates in a
-subprocess: EGL first, OSMesa as fallback, and a clear error when neither works.
+subprocess: EGL first, OSMesa as fallback, and a clear error when neither works. A backend chosen after
+mujoco was imported (``select_gl_backend(after_import=True)``, e.g. by an environment created after
+others) is loaded from its own mujoco module by :func:`gl_context_class`, as long as PyOpenGL has not
+been imported for another platform.
 """
 
 from __future__ import annotations
 
+import importlib
 import os
 import subprocess
 import sys
@@ -34,17 +38,19 @@ def _probe(backend: str) -> str | None:
     return lines[-1] if lines else f"exit code {out.returncode}"
 
 
-def select_gl_backend() -> str:
+def select_gl_backend(after_import: bool = False) -> str:
     """Choose and export the offscreen OpenGL backend; returns its name.
 
     A backend already set in ``MUJOCO_GL`` is respected. Otherwise EGL, then OSMesa, are probed.
+    ``after_import``: allowed after mujoco was imported (the renderer then loads the chosen backend
+    through :func:`gl_context_class`).
 
     Raises:
         RuntimeError: no backend works, with each backend's failure.
     """
     if os.environ.get("MUJOCO_GL"):
         return os.environ["MUJOCO_GL"]
-    if "mujoco" in sys.modules:
+    if "mujoco" in sys.modules and not after_import:
         raise RuntimeError("select_gl_backend() must run before mujoco is imported (MUJOCO_GL is read at import)")
     failures = {}
     for backend in BACKENDS:
@@ -59,6 +65,18 @@ def select_gl_backend() -> str:
         f"no offscreen OpenGL backend works ({detail}). Install Mesa's EGL (Debian: libegl1 libegl-mesa0) "
         "or OSMesa (libosmesa6), or set MUJOCO_GL yourself."
     )
+
+
+def gl_context_class() -> type:
+    """The GL context class of the backend in ``MUJOCO_GL``: mujoco binds ``mujoco.GLContext`` at
+    import, so a backend exported later is taken from its own module (the same class when it was set
+    before the import)."""
+    import mujoco
+
+    backend = os.environ.get("MUJOCO_GL", "").lower().strip()
+    if backend in BACKENDS:
+        return importlib.import_module(f"mujoco.{backend}").GLContext
+    return mujoco.GLContext
 
 
 @dataclass(frozen=True)
@@ -98,7 +116,7 @@ class OffscreenRenderer:
         self._mj = mujoco
         self.model = model
         self.width, self.height, self.max_views = int(width), int(height), int(views)
-        self._gl = mujoco.GLContext(self.width * self.max_views, self.height)
+        self._gl = gl_context_class()(self.width * self.max_views, self.height)
         self._gl.make_current()
         self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)

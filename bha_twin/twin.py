@@ -305,6 +305,11 @@ class TwinPlant:
             raise TwinInstabilityError("batch: NaN/inf in a settled state (simulation unstable)")
         return lengths, palm, loop.chambers, cstate
 
+    def reseed(self, seed: int) -> None:
+        """Restart the sensor-noise generator from ``seed`` (an environment's episode: plant state untouched)."""
+        self.seed = seed
+        self._rng = np.random.default_rng(seed)
+
     # ---- state ----------------------------------------------------------------------------------------
     @property
     def time(self) -> float:
