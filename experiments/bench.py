@@ -45,6 +45,7 @@ BENCHES: dict[str, str] = {
     "twin": "experiments.bench_twin:bench_twin",
     "learner": "experiments.bench_learner:bench_learner",
     "trial": "experiments.bench_trial:bench_trial",
+    "env": "experiments.bench_env:bench_env",  # needs the gym extra
 }
 
 
@@ -55,7 +56,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     parser.add_argument(
         "--samples", type=positive_int, default=None,
-        help="sample count for benchmarks that take one (trial: babbling samples, default 90000; twin: timed steps)",
+        help="sample count for benchmarks that take one (trial: babbling samples, default 90000; twin: timed steps; env: steps per plant, default 2000)",
     )
 
 

@@ -22,7 +22,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "targets": ("experiments.targets", "build the target set X* and the held-out sets from a survey of the plant's reach (models/targets.json)"),
     "evaluate": ("experiments.evaluate", "evaluate a saved learner on Cartesian targets"),
     "validate": ("experiments.validate", "check a plant against the paper (fig3, table1, settling, ...)"),
-    "bench": ("experiments.bench", "speed benchmarks (cc, twin, learner, trial)"),
+    "bench": ("experiments.bench", "speed benchmarks (cc, twin, learner, trial, env)"),
     "sweep": ("experiments.sweep", "parameter sweeps on the twin (delays: sample rate x actuator lag)"),
     "nonstationary": ("experiments.nonstationary_cli", "Figs. 10a/10b/11 and Table I drift: nonstationary plants, learning on vs off (Sec. V-B, V-C, II-C)"),
     "render": ("experiments.render", "offscreen videos of the twin: babbling, evaluation grid, feedback, posture"),

@@ -37,3 +37,12 @@ def test_non_editable_install_ships_models(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     out = subprocess.run([str(py), "-c", code], cwd=elsewhere, check=True, capture_output=True, text=True, env=env)
     assert out.stdout.startswith("ok")
+    # The wheel's bha_gym.pth registers BHAReach-v0 on `import gymnasium` (gymnasium >= 1.0 reads no
+    # entry points); gymnasium comes from this environment like the other dependencies.
+    assert Path(site, "bha_gym.pth").is_file()
+    code = (
+        "import sys; assert 'bha_gym' not in sys.modules; import gymnasium; e = gymnasium.make('BHAReach-v0', plant='cc'); "
+        "import bha_gym; print('env', type(e.unwrapped).__name__, bha_gym.__file__)"
+    )
+    out = subprocess.run([str(py), "-c", code], cwd=elsewhere, check=True, capture_output=True, text=True, env=env)
+    assert out.stdout.startswith(f"env BHAReachEnv {site}"), out.stdout  # the fresh install's package

@@ -1,0 +1,226 @@
+"""BHAReach-v0: move the BHA's palm to a target of X*, one sample period per step.
+
+    gymnasium.make("BHAReach-v0")                     # the MuJoCo twin, length commands
+    gymnasium.make("BHAReach-v0", plant="cc")         # the constant-curvature plant (Sec. V-A)
+    gymnasium.make("BHAReach-v0", action="pressure")  # chamber pressure set-points (twin only)
+
+Action: Box(-1, 1, (9,), float32), one value per bellow (segment-major), mapped affinely onto a
+command box (bha_gym.actions) and clipped to [-1, 1] first: lengths over the box of the actuation
+ranges (default), or chamber pressure set-points [0, p_max] bar held open loop for the step
+(``action="pressure"``, TwinPlant.hold_pressure).
+
+Observation: a Dict in the goal-conditioned layout of gymnasium-robotics (so HER-style code works
+unchanged; ``gymnasium.wrappers.FlattenObservation`` gives one flat Box):
+  observation   (9,) measured lengths q [m], on the twin followed by (9,) chamber gauge pressures [bar]
+  achieved_goal (3,) measured palm position x [m]
+  desired_goal  (3,) target x* [m]
+all float64, in bounds well beyond what the plants reach (lengths 0..0.5 m; positions within 1.5 m of
+the base, farther than the trunk's greatest reach, 1.01 m; pressures from vacuum to twice the largest
+supply pressure; tested under bang-bang actions).
+
+Reward: -||x - x*|| [m] on the measured palm (what the agent sees; :meth:`compute_reward` gives the same
+for any goals). Terminated when that distance is below ``tolerance`` (default 1 cm); truncated after
+``max_steps`` steps (default 100 = 20 s at 5 Hz: the paper's time per target, Sec. IV-A/IV-C, in which
+the twin settles, Sec. II-B). The environment truncates itself, so the unwrapped one is the whole task.
+info: ``distance`` [m], ``is_success`` (= terminated), ``saturated`` (the plant could not execute the
+command), ``time`` [s] of the plant.
+
+Reset: the plant returns to its home posture (at equilibrium); the target is drawn uniformly from
+``target_set`` (X* = "grid", K = 120, or the held-out sets "inside" / "outside" of models/targets.json)
+or given as ``options={"target": (3,) [m]}``. The plant's sensor noise is reseeded from the
+environment's ``np_random`` at every reset, so ``reset(seed=s)`` fixes the episode (observations and
+rewards) exactly.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import ArrayLike, NDArray
+
+from bha_gym.actions import ActionBox, length_box, pressure_box
+
+PLANTS = ("twin", "cc")
+ACTIONS = ("length", "pressure")
+TARGET_SETS = ("grid", "inside", "outside")
+MAX_LENGTH = 0.5  # [m] observation bound of a bellow length: about twice the longest (0.27 m)
+MAX_POSITION = 1.5  # [m] observation bound of a position coordinate: beyond the greatest reach (1.01 m)
+
+
+class BHAReachEnv(gym.Env):
+    """The reaching task on the twin or the CC plant (see the module docstring).
+
+    Args:
+        plant: "twin" (default) or "cc", built by experiments.plants.make_plant.
+        action: "length" (default) or "pressure" (twin only).
+        target_set: where reset draws targets: "grid" (X*, default), "inside" or "outside".
+        tolerance: success distance [m] (default 0.01).
+        max_steps: steps until truncation (default 100).
+        sample_period: time per step [s] (default 0.2 = 5 Hz; on the twin a multiple of 40 ms).
+        render_mode: None or "rgb_array" (bha_gym.render).
+        width, height: size of each of the two rendered views [px].
+        plant_kwargs: further arguments of the plant's constructor (e.g. sensor noise).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
+
+    def __init__(
+        self,
+        plant: str = "twin",
+        action: str = "length",
+        target_set: str = "grid",
+        tolerance: float = 0.01,
+        max_steps: int = 100,
+        sample_period: float = 0.2,
+        render_mode: str | None = None,
+        width: int = 320,
+        height: int = 240,
+        plant_kwargs: dict[str, Any] | None = None,
+    ) -> None:
+        _choice("plant", plant, PLANTS)
+        _choice("action", action, ACTIONS)
+        _choice("target_set", target_set, TARGET_SETS)
+        if action == "pressure" and plant != "twin":
+            raise ValueError("action: 'pressure' needs plant='twin' (the CC plant has no chambers)")
+        if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
+            raise ValueError(f"tolerance: need a finite distance > 0 m, got {tolerance!r}")
+        if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1:
+            raise ValueError(f"max_steps: need an integer >= 1, got {max_steps!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode: choose None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        for name, v in (("width", width), ("height", height)):
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 16:
+                raise ValueError(f"{name}: need an integer >= 16 px, got {v!r}")
+        if plant_kwargs is not None and (not isinstance(plant_kwargs, dict) or {"seed", "sample_period"} & set(plant_kwargs)):
+            raise ValueError("plant_kwargs: need a dict of plant arguments other than seed and sample_period (the environment sets those)")
+        from bha_twin.ranges import ActuationRanges
+        from bha_twin.twin_params import PA_PER_BAR
+        from experiments.plants import make_plant
+        from experiments.targets import targets_path
+        from learning.targets import load_targets
+
+        self.plant_name, self.action_kind = plant, action
+        self.tolerance, self.max_steps = float(tolerance), int(max_steps)
+        self.render_mode, self.width, self.height = render_mode, int(width), int(height)
+        self.plant = make_plant(plant, seed=0, sample_period=sample_period, **(plant_kwargs or {}))
+        ranges = getattr(self.plant, "ranges", None)  # the CC plant's own; the twin's are the packaged measurement
+        self.ranges = ranges if ranges is not None else ActuationRanges.load()
+        self.box: ActionBox = length_box(self.ranges) if action == "length" else pressure_box(self.plant.geometry.pressure_max_per_bellow)
+        sets = load_targets(targets_path())
+        self.targets: NDArray[np.float64] = {"grid": sets.targets, "inside": sets.inside, "outside": sets.outside}[target_set]
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self.plant.sample_period}
+
+        self.action_space = spaces.Box(-1.0, 1.0, (9,), np.float32)
+        low, high = np.zeros(9), np.full(9, MAX_LENGTH)
+        if plant == "twin":  # chamber gauge pressures [bar]: from vacuum to twice the largest supply pressure
+            p_atm = self.plant.pneumatics.params.p_atm / PA_PER_BAR
+            low = np.concatenate([low, np.full(9, -p_atm)])
+            high = np.concatenate([high, np.full(9, 2.0 * max(self.plant.geometry.pressure_max))])
+        position = spaces.Box(-MAX_POSITION, MAX_POSITION, (3,), np.float64)
+        self.observation_space = spaces.Dict(
+            {"observation": spaces.Box(low, high, dtype=np.float64), "achieved_goal": position, "desired_goal": position}
+        )
+        self._target: NDArray[np.float64] | None = None
+        self._last = None  # the plant's last Observation
+        self._steps = 0
+        self._view: Any = None
+
+    # ---- gymnasium API --------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, NDArray[np.float64]], dict[str, Any]]:
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = sorted(set(options) - {"target"})
+        if unknown:
+            raise ValueError(f"options: unknown key(s) {unknown}; the only option is 'target'")
+        if "target" in options:
+            target = _position(options["target"], "options['target']")
+        else:
+            target = self.targets[int(self.np_random.integers(len(self.targets)))].copy()
+        self.plant.reseed(int(self.np_random.integers(2**63)))
+        self._target = target
+        self._steps = 0
+        self._last = self.plant.reset()
+        return self._observation(), self._info()
+
+    def step(self, action: ArrayLike) -> tuple[dict[str, NDArray[np.float64]], float, bool, bool, dict[str, Any]]:
+        if self._target is None:
+            raise gym.error.ResetNeeded("step: call reset() before the first step")
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (9,) or not np.all(np.isfinite(a)):
+            raise ValueError(f"action: need 9 finite values in [-1, 1], got shape {a.shape}{'' if a.shape != (9,) else ' with NaN/inf'}")
+        command = self.box.to_command(a)
+        if self.action_kind == "length":
+            self._last = self.plant.step(command)
+        else:
+            self._last = self.plant.hold_pressure(command, self.plant.sample_period)
+        self._steps += 1
+        distance = self._distance()
+        terminated = distance < self.tolerance
+        truncated = self._steps >= self.max_steps
+        return self._observation(), -distance, terminated, truncated, self._info(distance)
+
+    def compute_reward(self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any = None) -> NDArray[np.float64] | float:
+        """-||achieved - desired|| [m] over the last axis (HER relabelling); the step reward for the step's goals."""
+        d = -np.linalg.norm(np.asarray(achieved_goal, dtype=np.float64) - np.asarray(desired_goal, dtype=np.float64), axis=-1)
+        return float(d) if np.ndim(d) == 0 else d
+
+    def render(self) -> NDArray[np.uint8] | None:
+        if self.render_mode is None:
+            return None
+        if self._target is None:
+            raise gym.error.ResetNeeded("render: call reset() before the first frame")
+        if self._view is None:
+            from bha_gym.render import CCView, TwinView
+
+            if self.plant_name == "twin":
+                self._view = TwinView(self.plant, self.width, self.height)
+            else:
+                from bha_twin.reach import max_reach
+
+                self._view = CCView(self.plant, self.width, self.height, max_reach(self.ranges, self.plant.geometry))
+        return self._view.frame(self._target, np.asarray(self._last.x, dtype=np.float64))
+
+    def close(self) -> None:
+        if self._view is not None:
+            self._view.close()
+            self._view = None
+
+    # ---- internals ------------------------------------------------------------------------------------
+    def _distance(self) -> float:
+        return float(np.linalg.norm(np.asarray(self._last.x, dtype=np.float64) - self._target))
+
+    def _observation(self) -> dict[str, NDArray[np.float64]]:
+        obs = self._last
+        parts = [np.asarray(obs.q, dtype=np.float64)]
+        if self.plant_name == "twin":
+            parts.append(np.asarray(obs.extra["pressure"], dtype=np.float64))
+        return {
+            "observation": np.concatenate(parts),
+            "achieved_goal": np.array(obs.x, dtype=np.float64),
+            "desired_goal": self._target.copy(),
+        }
+
+    def _info(self, distance: float | None = None) -> dict[str, Any]:
+        d = self._distance() if distance is None else distance
+        return {"distance": d, "is_success": bool(d < self.tolerance), "saturated": bool(self._last.saturated), "time": float(self._last.t)}
+
+
+def _choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ValueError(f"{name}: choose one of {', '.join(choices)}, got {value!r}")
+
+
+def _position(value: ArrayLike, name: str) -> NDArray[np.float64]:
+    try:
+        x = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: not a position ({exc})") from None
+    if x.shape != (3,) or not np.all(np.isfinite(x)):
+        raise ValueError(f"{name}: need 3 finite coordinates [m], got shape {x.shape}")
+    if np.any(np.abs(x) > MAX_POSITION):
+        raise ValueError(f"{name}: coordinates must lie within {MAX_POSITION} m of the base, got {x.tolist()}")
+    return x

@@ -1,0 +1,94 @@
+"""`bha bench env --json`: BHAReach-v0 steps per second on both plants, against the bare plant.
+
+Per plant, ``samples`` steps of seeded uniform random actions (length commands), episodes reset as
+they end (every 100 steps: random actions practically never come within 1 cm), timed three ways on
+the same actions:
+
+* env_steps_per_s: the unwrapped environment (bha_gym.env.BHAReachEnv), resets included;
+* made_env_steps_per_s: ``gymnasium.make("BHAReach-v0")``, i.e. with gymnasium's passive checker and
+  order enforcing;
+* plant_steps_per_s: ``plant.step`` on the same commands (reset every 100 steps), no environment;
+* ratio_env_to_plant = env / plant steps per second (1 = the environment costs nothing), and on the
+  twin real_time_factor = env steps/s x the 0.2 s sample period.
+
+Rates are process CPU time (the loops are single-threaded), the fastest of 3 repeats (bench_twin's
+convention: the least disturbed by other jobs); ``*_wall`` gives the wall-time rate of the fastest
+repeat. Needs the ``gym`` extra.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+PLANTS = ("twin", "cc")
+
+
+def _rate(fn: Callable[[], None], items: int, repeats: int = 3) -> tuple[float, float]:
+    """(items per CPU second, items per wall second) of the fastest of ``repeats`` runs."""
+    cpu, wall = np.inf, np.inf
+    for _ in range(repeats):
+        c0, w0 = time.process_time(), time.perf_counter()
+        fn()
+        cpu, wall = min(cpu, time.process_time() - c0), min(wall, time.perf_counter() - w0)
+    return items / max(cpu, 1e-9), items / wall
+
+
+def _env_loop(env: Any, actions: np.ndarray) -> Callable[[], None]:
+    def run() -> None:
+        env.reset(seed=0)
+        for a in actions:
+            _, _, terminated, truncated, _ = env.step(a)
+            if terminated or truncated:
+                env.reset()
+
+    return run
+
+
+def _plant_loop(plant: Any, commands: np.ndarray, episode: int) -> Callable[[], None]:
+    def run() -> None:
+        for k, q in enumerate(commands):
+            if k % episode == 0:
+                plant.reset()
+            plant.step(q)
+
+    return run
+
+
+def bench_plant(plant: str, samples: int, seed: int = 0) -> dict[str, Any]:
+    """The three rates of the module docstring for one plant."""
+    import bha_gym  # noqa: F401 - first: without gymnasium it says how to install it; registers BHAReach-v0
+    import gymnasium
+    from bha_gym.env import BHAReachEnv
+    from experiments.plants import make_plant
+
+    env = BHAReachEnv(plant=plant)
+    actions = np.random.default_rng(seed).uniform(-1.0, 1.0, (samples, 9)).astype(np.float32)
+    env_rate, env_wall = _rate(_env_loop(env, actions), samples)
+    made = gymnasium.make("BHAReach-v0", plant=plant)
+    made_rate, made_wall = _rate(_env_loop(made, actions), samples)
+    bare = make_plant(plant, seed=seed)
+    plant_rate, plant_wall = _rate(_plant_loop(bare, np.array([env.box.to_command(a) for a in actions]), env.max_steps), samples)
+    out = {
+        "env_steps_per_s": env_rate, "env_steps_per_s_wall": env_wall,
+        "made_env_steps_per_s": made_rate, "made_env_steps_per_s_wall": made_wall,
+        "plant_steps_per_s": plant_rate, "plant_steps_per_s_wall": plant_wall,
+        "ratio_env_to_plant": env_rate / plant_rate,
+        "ratio_made_to_env": made_rate / env_rate,
+    }
+    if plant == "twin":
+        out["real_time_factor"] = env_rate * env.plant.sample_period
+    env.close()
+    made.close()
+    return out
+
+
+def bench_env(samples: int = 2000, seed: int = 0) -> dict[str, Any]:
+    """Both plants; see the module docstring."""
+    res: dict[str, Any] = {p: bench_plant(p, samples, seed) for p in PLANTS}
+    res["cc_to_twin_env_steps"] = res["cc"]["env_steps_per_s"] / res["twin"]["env_steps_per_s"]
+    res["samples"] = samples
+    res["timing"] = "process CPU time of single-threaded loops, fastest of 3 (= wall time on a dedicated core); *_wall: wall time"
+    return res

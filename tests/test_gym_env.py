@@ -1,0 +1,279 @@
+"""BHAReach-v0 (bha_gym): registration, gymnasium's env checker, seeded resets, actions, episode ends,
+rendering, the baseline policy and the env benchmark."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from importlib import metadata
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium", reason="the gym extra is not installed")
+
+import bha_gym  # noqa: E402,F401 - registers BHAReach-v0 in this process
+from bha_gym.actions import ActionBox, pressure_box  # noqa: E402
+from bha_gym.env import BHAReachEnv  # noqa: E402
+from bha_twin.ranges import ActuationRanges  # noqa: E402
+
+CONTRACT = "import gymnasium as gym; from gymnasium.utils.env_checker import check_env; e = gym.make('BHAReach-v0'{kw}); check_env(e.unwrapped)"
+NO_GL = "no offscreen OpenGL backend works"
+
+
+def _fresh_python(code: str, tmp_path, timeout: int = 300) -> subprocess.CompletedProcess:
+    """A new interpreter outside the repository (nothing imported, no GL backend chosen): as a user's."""
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    return subprocess.run([sys.executable, "-W", "error::UserWarning", "-c", code], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize("kw", [", plant='cc'", ""], ids=["cc", "twin"])
+def test_contract_check_env_without_importing_the_package(kw, tmp_path):
+    """The issue's command, verbatim: gymnasium.make finds the env with no `import bha_gym`, and
+    check_env passes (on the twin it also renders rgb_array, which needs EGL or OSMesa). Gymnasium's
+    own warnings are errors here, so a warning of the checker fails the test."""
+    out = _fresh_python(CONTRACT.format(kw=kw) + "; print('passed')", tmp_path)
+    if out.returncode != 0 and NO_GL in out.stderr:
+        pytest.skip(f"no OpenGL backend for the twin's rgb_array check: {out.stderr.strip().splitlines()[-1]}")
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert out.stdout.strip().endswith("passed")
+
+
+def test_entry_point_names_the_registration_function():
+    eps = [ep for ep in metadata.entry_points(group="gymnasium.envs") if ep.value.startswith("bha_gym.")]
+    assert [ep.value for ep in eps] == ["bha_gym.registration:register_envs"]
+    eps[0].load()()  # idempotent: registering again changes nothing
+    assert gymnasium.spec("BHAReach-v0").entry_point == "bha_gym.env:BHAReachEnv"
+
+
+def test_check_env_pressure_actions():
+    from gymnasium.utils.env_checker import check_env
+
+    check_env(gymnasium.make("BHAReach-v0", action="pressure").unwrapped, skip_render_check=True)
+
+
+def _episode(env, seed, actions):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for a in actions:
+        obs, reward, terminated, truncated, info = env.step(a)
+        out.append((obs, reward, terminated, truncated, info["distance"]))
+    return out
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, (tuple, list)):
+        return len(a) == len(b) and all(_same(u, v) for u, v in zip(a, b))
+    return bool(np.array_equal(a, b))
+
+
+@pytest.mark.parametrize("plant,kw", [("twin", {}), ("twin", {"action": "pressure"}), ("cc", {"plant_kwargs": {"q_noise_std": 5e-4, "x_noise_std": 2e-4}})])
+def test_seeded_reset_gives_the_same_episode(plant, kw):
+    actions = np.random.default_rng(1).uniform(-1, 1, (8, 9)).astype(np.float32)
+    env = BHAReachEnv(plant=plant, **kw)
+    first = _episode(env, 7, actions)
+    other = _episode(env, 8, actions)  # another episode in between: nothing carries over
+    again = _episode(env, 7, actions)
+    fresh = _episode(BHAReachEnv(plant=plant, **kw), 7, actions)
+    assert _same(first, again) and _same(first, fresh)
+    assert not _same(first, other)  # another seed: another target and other noise
+    assert all(o[0] in env.observation_space for o in (first[1:] + other[1:]))
+    # without a seed, resets continue the generator: reproducible from the first seed on
+    env.reset(seed=3)
+    a = [env.reset()[0] for _ in range(3)]
+    env.reset(seed=3)
+    b = [env.reset()[0] for _ in range(3)]
+    assert _same(a, b)
+
+
+@pytest.mark.parametrize("kw", [{}, {"action": "pressure"}], ids=["length", "pressure"])
+def test_observations_stay_in_the_space_under_bang_bang_actions(kw):
+    """Random corners of the action box, held 1-5 steps each: the most violent commands an agent can send."""
+    env = BHAReachEnv(plant="twin", **kw)
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(80):
+        a = rng.choice([-1.0, 1.0], 9).astype(np.float32)
+        for _ in range(int(rng.integers(1, 6))):
+            obs = env.step(a)[0]
+            assert obs in env.observation_space, {k: (v.min(), v.max()) for k, v in obs.items()}
+
+
+def test_targets_come_from_the_chosen_set():
+    from experiments.targets import targets_path
+    from learning.targets import load_targets
+
+    sets = load_targets(targets_path())
+    for name, points in (("grid", sets.targets), ("inside", sets.inside)):
+        env = BHAReachEnv(plant="cc", target_set=name)
+        for s in range(5):
+            goal = env.reset(seed=s)[0]["desired_goal"]
+            assert np.min(np.linalg.norm(points - goal, axis=1)) == 0.0
+
+
+def test_actions_map_minus_one_and_one_to_the_range_box():
+    ranges = ActuationRanges.load()
+    lo, hi = ranges.bounds()
+    env = BHAReachEnv(plant="cc")
+    np.testing.assert_array_equal(env.box.to_command(-np.ones(9)), lo)
+    np.testing.assert_array_equal(env.box.to_command(np.ones(9)), hi)
+    np.testing.assert_allclose(env.box.to_command(np.zeros(9)), (lo + hi) / 2, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(env.box.to_command(np.full(9, 3.0)), hi)  # clipped to [-1, 1] first
+    np.testing.assert_allclose(env.box.to_command(env.box.to_action(0.7 * lo + 0.3 * hi)), 0.7 * lo + 0.3 * hi, atol=1e-7)
+    env.reset(seed=0)
+    mixed = np.array([1, -1, 1, -1, 1, -1, 1, -1, 1], dtype=np.float32)
+    env.step(mixed)
+    np.testing.assert_array_equal(env._last.extra["q_star"], np.where(mixed > 0, hi, lo))  # what the plant was sent
+    box = pressure_box(BHAReachEnv(plant="twin", action="pressure").plant.geometry.pressure_max_per_bellow)
+    np.testing.assert_array_equal(box.to_command(-np.ones(9)), np.zeros(9))
+    np.testing.assert_array_equal(box.to_command(np.ones(9)), [0.9] * 3 + [1.0] * 3 + [1.2] * 3)
+    with pytest.raises(ValueError, match="high"):
+        ActionBox(hi, lo)
+
+
+def test_terminates_within_the_tolerance_and_truncates_after_max_steps():
+    env = BHAReachEnv(plant="cc", max_steps=3, tolerance=0.01)
+    a = np.full(9, 0.2, dtype=np.float32)
+    env.reset(seed=0)
+    palm = env.step(a)[0]["achieved_goal"]  # the noise-free CC plant reaches the same palm for the same command
+    for offset, tol, ends in ((0.0, 0.01, True), (0.02, 0.01, False), (0.02, 0.03, True)):
+        env = BHAReachEnv(plant="cc", max_steps=3, tolerance=tol)
+        env.reset(seed=0, options={"target": palm + [offset, 0.0, 0.0]})
+        obs, reward, terminated, truncated, info = env.step(a)
+        assert terminated is ends and info["is_success"] is ends and truncated is False
+        assert reward == pytest.approx(-offset, abs=1e-12) and info["distance"] == pytest.approx(offset, abs=1e-12)
+        assert env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info) == reward
+    flags = [env.step(a)[2:4] for _ in range(2)]  # steps 2 and 3 of the last episode
+    assert flags == [(True, False), (True, True)]
+    env.reset(seed=0, options={"target": palm + [0.1, 0.0, 0.0]})
+    flags = [env.step(a)[2:4] for _ in range(3)]
+    assert flags == [(False, False), (False, False), (False, True)]
+    goals = np.zeros((4, 3))
+    np.testing.assert_allclose(env.compute_reward(goals + [0.0, 0.03, 0.04], goals, [{}] * 4), np.full(4, -0.05))
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"plant": "real"}, "plant: choose one of twin, cc"),
+        ({"plant": "cc", "action": "pressure"}, "action: 'pressure' needs plant='twin'"),
+        ({"plant": "cc", "action": "torque"}, "action: choose one of"),
+        ({"plant": "cc", "target_set": "all"}, "target_set: choose one of"),
+        ({"plant": "cc", "tolerance": 0.0}, "tolerance: need a finite distance > 0 m"),
+        ({"plant": "cc", "max_steps": 0}, "max_steps: need an integer >= 1"),
+        ({"plant": "cc", "render_mode": "human"}, "render_mode: choose None or one of"),
+        ({"plant": "cc", "sample_period": -1.0}, "sample_period"),
+        ({"plant": "cc", "plant_kwargs": {"seed": 3}}, "plant_kwargs: need a dict"),
+    ],
+)
+def test_bad_arguments_raise_a_value_error_naming_them(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        BHAReachEnv(**kwargs)
+
+
+def test_bad_actions_and_options_raise_a_value_error_naming_them():
+    env = BHAReachEnv(plant="cc")
+    with pytest.raises(gymnasium.error.ResetNeeded):
+        env.step(np.zeros(9))
+    with pytest.raises(ValueError, match="options: unknown key"):
+        env.reset(options={"goal": [0, 0, 0.9]})
+    for bad in ([0.0, 0.9], [0.0, np.nan, 0.9], [0.0, 0.0, 2.0], "x"):
+        with pytest.raises(ValueError, match=r"options\['target'\]"):
+            env.reset(options={"target": bad})
+    env.reset(seed=0)
+    for bad in (np.zeros(8), np.array([np.nan] * 9)):
+        with pytest.raises(ValueError, match="action: need 9 finite values"):
+            env.step(bad)
+
+
+def test_render_cc_returns_an_rgb_frame_without_opengl():
+    env = BHAReachEnv(plant="cc", render_mode="rgb_array", width=200, height=150)
+    env.reset(seed=0)
+    img = env.render()
+    assert img.shape == (150, 400, 3) and img.dtype == np.uint8
+    red = np.all(np.abs(img.astype(int) - [217, 26, 26]) < 40, axis=-1).sum()  # the target marker
+    assert red > 20 and img.std() > 5
+    assert BHAReachEnv(plant="cc").render() is None  # no render_mode: nothing to render
+    env.close()
+
+
+def test_render_twin_returns_an_rgb_frame(tmp_path):
+    code = textwrap.dedent(
+        """
+        import json, gymnasium, numpy as np
+        e = gymnasium.make("BHAReach-v0", render_mode="rgb_array", width=160, height=120)
+        e.reset(seed=0)
+        a = e.render()
+        e.step(np.ones(9, dtype=np.float32))
+        b = e.render()
+        print(json.dumps({"shape": list(a.shape), "dtype": str(a.dtype), "std": float(a.std()), "moved": float(np.abs(a.astype(int) - b).mean())}))
+        """
+    )
+    out = _fresh_python(code, tmp_path)
+    if out.returncode != 0 and NO_GL in out.stderr:
+        pytest.skip(f"no OpenGL backend: {out.stderr.strip().splitlines()[-1]}")
+    assert out.returncode == 0, out.stderr[-3000:]
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert r["shape"] == [120, 320, 3] and r["dtype"] == "uint8"
+    assert r["std"] > 5 and r["moved"] > 0  # not blank, and it shows the trunk moving
+
+
+def test_baseline_policy_reaches_on_the_cc_plant():
+    from bha_gym.baseline import FeedbackPolicy, baseline_learner
+
+    env = gymnasium.make("BHAReach-v0", plant="cc")
+    policy = FeedbackPolicy(baseline_learner("cc"), env)
+    for seed in range(3):
+        obs, info = env.reset(seed=seed)
+        start = info["distance"]
+        policy.reset(obs)
+        actions, done = [], False
+        while not done:
+            actions.append(policy(obs))
+            obs, _, terminated, truncated, info = env.step(actions[-1])
+            done = terminated or truncated
+        assert all(a in env.action_space for a in actions)
+        assert all(np.array_equal(a, actions[0]) for a in actions[: min(len(actions), policy.feedforward_steps)])  # feedforward hold
+        assert info["distance"] < 0.1 * start  # from ~30 cm at home to a few cm or less
+    with pytest.raises(ValueError, match="env: the baseline commands lengths"):
+        FeedbackPolicy(baseline_learner("cc"), BHAReachEnv(plant="twin", action="pressure"))
+
+
+def test_env_baseline_command(capsys):
+    from experiments import env_baseline
+
+    assert env_baseline.main(["--episodes", "2", "--plant", "cc", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["cc"]["episodes"] == 2 and 0.0 <= r["cc"]["success_rate"] <= 1.0
+    assert r["cc"]["final_distance_median_m"] <= r["cc"]["final_distance_max_m"]
+    with pytest.raises(SystemExit) as exc:
+        env_baseline.main(["--episodes", "0"])
+    assert exc.value.code == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1].endswith("--episodes: need an integer >= 1, got '0'")
+
+
+def test_bench_env_measures_both_plants():
+    from experiments.bench_env import bench_env
+
+    r = bench_env(samples=40)
+    for plant in ("twin", "cc"):
+        assert r[plant]["env_steps_per_s"] > 0 and r[plant]["plant_steps_per_s"] > 0
+        assert r[plant]["ratio_env_to_plant"] == pytest.approx(r[plant]["env_steps_per_s"] / r[plant]["plant_steps_per_s"])
+    assert r["twin"]["real_time_factor"] == pytest.approx(0.2 * r["twin"]["env_steps_per_s"])
+
+
+def test_shipped_baseline_learners_are_the_documented_runs():
+    """models/README.md: 90 000 samples of `bha babble`, seed 0, on each plant."""
+    from bha_gym.baseline import baseline_learner, baseline_learner_path
+    from learning.llm import LocalLinearMap
+
+    for plant in ("twin", "cc"):
+        meta = LocalLinearMap.load_meta(baseline_learner_path(plant))
+        assert int(meta["samples"]) == 90_000 and int(meta["seed"]) == 0
+        assert baseline_learner(plant).size > 100
+    with pytest.raises(ValueError, match="plant: choose one of"):
+        baseline_learner_path("real")
