@@ -1,6 +1,7 @@
 """Everything is in pyproject.toml; this only ships ``bha_gym.pth`` at the top of site-packages
 (gymnasium >= 1.0 reads no entry points, see _bha_gym_hook.py). The pytest-cov pattern: the file is
-copied into the build tree, so every wheel (and every install built from one) contains it."""
+copied into the build tree, which a wheel holds; an editable wheel (pip install -e) holds what lands
+in the install folder instead."""
 
 from pathlib import Path
 
@@ -11,12 +12,18 @@ PTH = "bha_gym.pth"
 
 
 class BuildPyWithPth(build_py):
+    def _target(self) -> Path:
+        if getattr(self, "editable_mode", False):
+            return Path(self.get_finalized_command("install").install_lib, PTH)
+        return Path(self.build_lib, PTH)
+
     def run(self) -> None:
         super().run()
-        self.copy_file(str(Path(__file__).parent / PTH), str(Path(self.build_lib) / PTH), preserve_mode=False)
+        self.copy_file(str(Path(__file__).parent / PTH), str(self._target()), preserve_mode=False)
 
     def get_outputs(self, include_bytecode: bool = True) -> list[str]:
-        return [*super().get_outputs(include_bytecode), str(Path(self.build_lib) / PTH)]
+        extra = [] if getattr(self, "editable_mode", False) else [str(self._target())]
+        return [*super().get_outputs(include_bytecode), *extra]
 
 
 setup(cmdclass={"build_py": BuildPyWithPth})
