@@ -12,7 +12,6 @@ how many feedback loops diverged. Needs the ``gym`` extra.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -28,9 +27,8 @@ PLANTS = ("twin", "cc")
 
 def run_episodes(plant: str, episodes: int, seed: int = 0, learner: Path | None = None) -> dict[str, Any]:
     """The baseline on ``episodes`` seeded episodes of ``plant``; see the module docstring."""
-    import gymnasium
-
     import bha_gym  # noqa: F401 - registers BHAReach-v0 where no installed hook did
+    import gymnasium
     from bha_gym.baseline import FeedbackPolicy, baseline_learner_path
     from learning.llm import LocalLinearMap
 
