@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bha_twin.io import atomic_savez, atomic_write_bytes, atomic_write_json, atomic_write_text
+from experiments.runner import Trial
 from learning.evaluation import Reached, evaluate, settle_all
 from learning.feedback import FeedbackConfig, run_feedback
 from learning.goal_babbling import BabblingConfig, GoalBabbler
@@ -316,40 +317,38 @@ def _config_json(config: TrialConfig) -> Any:
     return json.loads(json.dumps(to_jsonable(config)))
 
 
-class TrialProgress:
-    """Progress of one trial: a tqdm bar on a terminal, else (if ``verbose``) one line per evaluation.
+class BabbleTrial(Trial):
+    """The runner's hooks of one babble trial: a stationary plant, evaluations on the K targets
+    recorded into a :class:`TrialResult` (the checkpointed records)."""
 
-    The bar is ``tqdm(disable=None)``, i.e. off when stderr is not a terminal, so logs are never
-    flooded; evaluation lines then go to stdout (flushed), one per evaluation.
-    """
+    def __init__(self, config: TrialConfig, plant_factory: PlantFactory, seed: int, X: NDArray[np.float64],
+                 central: NDArray[np.bool_], say: Callable[[str], None]) -> None:
+        self.config, self.factory, self.seed, self.X, self.central, self.say = config, plant_factory, seed, X, central, say
+        self.samples = config.samples
+        self.points = {0, *range(config.eval_every, config.samples, config.eval_every), *config.eval_at, config.samples}
+        self.res = TrialResult(seed, [], [], [], [], [], [], [], [], [])
 
-    def __init__(self, index: int, seed: int, total: int, verbose: bool, start: int = 0) -> None:
-        self.verbose = verbose
-        self.bar = None
-        if verbose:
-            from tqdm import tqdm
+    def learner(self) -> GoalBabbler:
+        c = self.config
+        return GoalBabbler(self.factory(self.seed), psi(self.X), c.babbling, seed=self.seed, record_every=c.record_every)
 
-            self.bar = tqdm(total=total, initial=start, desc=f"trial {index} seed {seed}", position=index,
-                            disable=None, mininterval=1.0, leave=True, unit="sample", dynamic_ncols=True)
-            if self.bar.disable:
-                self.bar = None
+    def evaluate(self, t: int, branches: dict[str, GoalBabbler]) -> None:
+        b, res = branches["on"], self.res
+        r: Reached = evaluate(b.llm, b.plant, self.X, seconds=self.config.settle_s)
+        pf = performance(r.x_star, r.x, r.q_star, r.q, self.central)
+        for name, v in (("samples", int(t)), ("mean", pf.mean), ("median", pf.median), ("max", pf.max), ("angular", pf.angular),
+                        ("radial", pf.radial), ("failure_corr", pf.failure_corr), ("prototypes", int(b.llm.size)), ("errors", pf.errors)):
+            getattr(res, name).append(v)
+        self.say(f"t={t}: mean {pf.mean * 100:.2f} cm, median {pf.median * 100:.2f} cm, K={b.llm.size}")
 
-    def samples(self, t: int) -> None:
-        if self.bar is not None:
-            self.bar.update(t - self.bar.n)
+    def state(self) -> dict[str, Any]:
+        return result_state(self.res)
 
-    def message(self, text: str) -> None:
-        if self.bar is not None:
-            self.bar.set_postfix_str(text.split(": ", 1)[-1], refresh=True)
-        elif self.verbose:
-            print(text, flush=True)
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
+    def load_state(self, state: dict[str, Any]) -> None:
+        self.res = result_from_state(state)
 
 
-def run_trial(
+def babble_trial(
     config: TrialConfig,
     plant_factory: PlantFactory,
     index: int = 0,
@@ -359,7 +358,7 @@ def run_trial(
     resume: bool = False,
     bar: bool = False,
 ) -> TrialResult:
-    """One trial with seed ``config.seed + index``; saves the learner and results under ``out`` if given.
+    """One trial with seed ``config.seed + index`` (experiments.runner); saves the learner and results under ``out`` if given.
 
     With ``out`` and a plant offering ``get_state``/``set_state``, a checkpoint (learner, exploration,
     perturbation, plant, partial curves; see experiments.checkpoint) is written at the end of every
@@ -368,89 +367,48 @@ def run_trial(
     starts afresh. ``progress`` receives one line per evaluation; ``bar`` shows a tqdm bar on a terminal
     (and prints the lines when there is none).
     """
-    from experiments.checkpoint import load_checkpoint, plant_state_from_tree, plant_state_tree, remove_checkpoint, save_checkpoint, supports_state
-    from learning.state import flatten_state, unflatten_state
+    from experiments.runner import Checkpoint, TrialProgress, load_result, run_trial, save_result
 
     seed = config.seed + index
     stem = trial_stem(config, index)
     t0 = time.perf_counter()
     if resume and out is None:
         raise ValueError("resume: needs the results folder (out) of the run to resume")
+    meta = {"config": _config_json(config)}
+    checkpoint = None
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
-        result_json = out / f"{stem}_result.json"
-        if resume and result_json.is_file():
-            doc = json.loads(result_json.read_text())
-            if doc.get("config") != _config_json(config):
-                raise ValueError(f"resume: {result_json} was written with another configuration")
-            with np.load(out / doc["npz"], allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files}
-            return result_from_state(unflatten_state(doc["result"], arrays))
+        if resume and (st := load_result(out, stem, meta)) is not None:
+            return result_from_state(st)
+        checkpoint = Checkpoint(out, stem, {**meta, "index": index, "seed": seed})
         if not resume:
-            result_json.unlink(missing_ok=True)
-            remove_checkpoint(out, stem)
+            (out / f"{stem}_result.json").unlink(missing_ok=True)
+            checkpoint.remove()
     ts = target_set(config)
     if grid is None:
         grid = ts.grid
     held = {name: pts[: config.heldout] for name, pts in (("inside", ts.inside), ("outside", ts.outside))} if config.heldout > 0 else {}
-    plant = plant_factory(seed)
     X = target_grid(grid)
     central = grid_layer(grid) == 1
     batch = bool(config.plant == "cc")  # the CC plant is stateless: feedback may run all targets at once
-    res = TrialResult(seed, [], [], [], [], [], [], [], [], [])
-    babbler = GoalBabbler(plant, psi(X), config.babbling, seed=seed, record_every=config.record_every)
-    checkpoints = out is not None and supports_state(plant)
-    elapsed = 0.0  # wall time of earlier, interrupted parts of this trial
-    resumed = False
-    if resume and checkpoints:
-        assert out is not None
-        st = load_checkpoint(out, stem)
-        if st is not None:
-            if st.get("config") != _config_json(config) or st.get("index") != index:
-                raise ValueError(f"resume: the checkpoint of {stem} in {out} was written with another configuration")
-            babbler.load_state_dict(st["babbler"])
-            plant.set_state(plant_state_from_tree(plant, st["plant"]))
-            res = result_from_state(st["result"])
-            elapsed = float(st["wall_s"])
-            resumed = True
-    show = TrialProgress(index, seed, config.samples, bar, start=babbler.t) if bar else None
+    show = TrialProgress(index, seed, config.samples, bar) if bar else None
 
-    def hook(t: int, b: GoalBabbler) -> None:
-        r: Reached = evaluate(b.llm, plant, X, seconds=config.settle_s)
-        pf = performance(r.x_star, r.x, r.q_star, r.q, central)
-        res.samples.append(int(t))
-        res.mean.append(pf.mean)
-        res.median.append(pf.median)
-        res.max.append(pf.max)
-        res.angular.append(pf.angular)
-        res.radial.append(pf.radial)
-        res.failure_corr.append(pf.failure_corr)
-        res.prototypes.append(int(b.llm.size))
-        res.errors.append(pf.errors)
-        msg = f"trial {index} seed {seed} t={t}: mean {pf.mean * 100:.2f} cm, median {pf.median * 100:.2f} cm, K={b.llm.size}"
+    def say(text: str) -> None:
+        msg = f"trial {index} seed {seed} {text}"
         if progress is not None:
             progress(msg)
         if show is not None:
             show.message(msg)
-        if checkpoints:
-            assert out is not None
-            save_checkpoint(out, stem, t, {
-                "config": _config_json(config),
-                "index": index,
-                "seed": seed,
-                "wall_s": elapsed + time.perf_counter() - t0,
-                "babbler": b.state_dict(),
-                "plant": plant_state_tree(plant.get_state()),
-                "result": result_state(res),
-            })
 
+    trial = BabbleTrial(config, plant_factory, seed, X, central, say)
     try:
-        babbler.run(config.samples - babbler.t, eval_every=config.eval_every, hook=hook, resumed=resumed, eval_at=config.eval_at,
-                    progress=show.samples if show is not None else None, progress_every=500 if show is not None else 0)
+        branches, earlier_s = run_trial(trial, checkpoint, resume, progress=show.samples if show is not None else None, progress_every=500 if show is not None else 0)
     finally:
         if show is not None:
             show.close()
+    babbler, res = branches["on"], trial.res
+    plant = babbler.plant
     res.saturated_fraction = babbler.stats.saturated / max(1, babbler.stats.samples)
     for name, xs in held.items():  # held-out sets of the targets file (learning.targets), feedforward
         res.heldout.update(error_stats(name, heldout_errors(evaluate(babbler.llm, plant, xs, seconds=config.settle_s))))
@@ -462,41 +420,27 @@ def run_trial(
             res.feedback_by_alpha[f"{a:g}"] = s
     if babbler.stats.history_x:
         res.history_x = np.array(babbler.stats.history_x)
-    res.wall_s = elapsed + time.perf_counter() - t0
+    res.wall_s = earlier_s + time.perf_counter() - t0
     if out is not None:
-        path = out / f"{stem}.npz"
-        buf = io.BytesIO()
-        babbler.llm.save(
-            buf,
-            grid_radii=np.array(grid.radii),
-            grid_polar=np.array(grid.polar),
-            psi_home=babbler.psi_home,
-            q_home=babbler.q_home,
-            samples=np.array(babbler.t),
-            seed=np.array(seed),
-        )
-        atomic_write_bytes(path, buf.getvalue())
-        res.learner_path = str(path)
-        atomic_savez(
-            out / f"{stem}_curves.npz",
-            samples=np.array(res.samples),
-            mean=np.array(res.mean),
-            median=np.array(res.median),
-            max=np.array(res.max),
-            angular=np.array(res.angular),
-            radial=np.array(res.radial),
-            failure_corr=np.array(res.failure_corr),
-            prototypes=np.array(res.prototypes),
-            errors=np.array(res.errors),
-            targets=X,
-            history_x=res.history_x if res.history_x is not None else np.zeros((0, 3)),
-        )
-        # The trial's complete result: npz first, then the json naming it (the commit point of --resume).
-        meta, arrays = flatten_state(result_state(res))
-        atomic_savez(out / f"{stem}_result.npz", **arrays)
-        atomic_write_json(out / f"{stem}_result.json", {"config": _config_json(config), "npz": f"{stem}_result.npz", "result": meta})
-        remove_checkpoint(out, stem)
+        save_trial_files(out, stem, babbler, grid, res, X)
+        save_result(out, stem, meta, result_state(res))
+        if checkpoint is not None:
+            checkpoint.remove()
     return res
+
+
+def save_trial_files(out: Path, stem: str, babbler: GoalBabbler, grid: GridSpec, res: TrialResult, X: NDArray[np.float64]) -> None:
+    """The trial's learner (``stem``.npz, sets ``res.learner_path``) and raw curves (``stem``_curves.npz)."""
+    path = out / f"{stem}.npz"
+    buf = io.BytesIO()
+    babbler.llm.save(buf, grid_radii=np.array(grid.radii), grid_polar=np.array(grid.polar), psi_home=babbler.psi_home,
+                     q_home=babbler.q_home, samples=np.array(babbler.t), seed=np.array(res.seed))
+    atomic_write_bytes(path, buf.getvalue())
+    res.learner_path = str(path)
+    curves = {name: np.array(getattr(res, name)) for name in _RESULT_ARRAYS}
+    atomic_savez(out / f"{stem}_curves.npz", **curves, errors=np.array(res.errors), targets=X,
+                 history_x=res.history_x if res.history_x is not None else np.zeros((0, 3)))
+
 
 
 def summarise(results: list[TrialResult]) -> dict[str, Any]:
@@ -667,7 +611,7 @@ def run_experiment(
             ``progress`` are sent to the workers: with ``workers=None`` and an unpicklable one (a
             lambda) the trials run in this process; an explicit ``workers > 1`` then raises ValueError.
         resume: continue the run in ``out``: finished trials are loaded from their saved results,
-            unfinished ones continue from their last checkpoint (see :func:`run_trial`). The folder's
+            unfinished ones continue from their last checkpoint (see :func:`babble_trial`). The folder's
             config.json must match ``config``; its grid.json is reused.
         bar: a tqdm progress bar per trial when stderr is a terminal, else one line per evaluation.
     """
@@ -705,7 +649,7 @@ def run_experiment(
         workers = default_workers() if _picklable(factory, progress) else 1
     elif workers > 1 and config.trials > 1 and not _picklable(factory, progress):
         raise ValueError("workers: the plant factory or progress callback cannot be sent to worker processes; use workers=1")
-    results = run_parallel(run_trial, tasks, workers=min(int(workers), max(1, config.trials)))
+    results = run_parallel(babble_trial, tasks, workers=min(int(workers), max(1, config.trials)))
     if out is not None:
         doc = {"trials": [r.to_json() for r in results], "summary": summarise(results), "unreachable_targets": reach}
         atomic_write_json(out / "results.json", doc)

@@ -15,7 +15,7 @@ spinning BLAS thread pool.
 * cc_trial_s: CPU seconds of one complete 90 000-sample goal-babbling trial on the CC plant with
   Table II parameters, the packaged target set (models/targets.json; its survey is not part of a
   trial), 11 grid evaluations, 500 points of each held-out set and the feedback protocol on the grid
-  and on both held-out sets (``experiments.babble.run_trial``), after the modules are imported;
+  and on both held-out sets (``experiments.babble.babble_trial``), after the modules are imported;
   fastest of ``repeats`` (3). Target (issue 10) <= 5 s on one core. ``cc_trial_cpu_s`` and
   ``cc_trial_wall_s`` list every repeat.
 * reference_s: CPU seconds of a fixed Python + small-numpy workload (:func:`reference_s`), measured
@@ -133,20 +133,20 @@ class _TimedPlant:
 
 def bench_cc_trial(samples: int = 90_000, repeats: int = 3) -> dict[str, Any]:
     """CPU time of one full CC trial, fastest of ``repeats`` (see module docstring), and the plant's share."""
-    from experiments.babble import TrialConfig, run_trial
+    from experiments.babble import TrialConfig, babble_trial
     from experiments.plants import make_plant
 
     cfg = TrialConfig(plant="cc", samples=samples, trials=1, heldout=500)
     make_plant("cc")  # imports (scipy, the range data) are paid once per process, not per trial
     results = []
-    best, cpu, wall = _best(lambda: results.append(run_trial(cfg, lambda seed: make_plant("cc", seed=seed), 0)), repeats)
+    best, cpu, wall = _best(lambda: results.append(babble_trial(cfg, lambda seed: make_plant("cc", seed=seed), 0)), repeats)
     timed: list[_TimedPlant] = []
 
     def factory(seed: int) -> _TimedPlant:
         timed.append(_TimedPlant(make_plant("cc", seed=seed)))
         return timed[-1]
 
-    run_trial(cfg, factory, 0)
+    babble_trial(cfg, factory, 0)
     p = timed[-1]
     return {
         "cc_trial_s": best,

@@ -1,6 +1,6 @@
 """`bha bench trial --json`: wall time of a full goal-babbling trial on the MuJoCo twin, with a breakdown.
 
-The trial is ``experiments.babble.run_trial`` on the twin with the paper's protocol: T = 90 000 samples at
+The trial is ``experiments.babble.babble_trial`` on the twin with the paper's protocol: T = 90 000 samples at
 5 Hz (Table II learner), evaluations on the K = 120 grid targets (20 s each) at t = 0, every 9 000 samples
 and at the end (11 in all), each followed by the 20 s re-settling of the babbling posture. Held-out
 targets are skipped; the Cartesian feedback protocol (another 120 x 20 s) is timed separately
@@ -129,7 +129,7 @@ def bench_trial(
     """
     import bha_twin.twin as twin_mod
     import experiments.babble as babble
-    from experiments.babble import TrialConfig, default_grid, plant_factory_for, run_trial
+    from experiments.babble import TrialConfig, babble_trial, default_grid, plant_factory_for
 
     if int(samples) != samples or samples < 1:
         raise ValueError(f"samples: need an integer >= 1, got {samples!r}")
@@ -170,7 +170,7 @@ def bench_trial(
         babble.evaluate, babble.feedback_summary = timed_evaluate, timed_feedback  # type: ignore[assignment]
         try:
             t0, c0 = time.perf_counter(), time.process_time()
-            res = run_trial(cfg, factory, 0, grid=grid)
+            res = babble_trial(cfg, factory, 0, grid=grid)
             total, cpu = time.perf_counter() - t0, time.process_time() - c0
         finally:
             twin_mod.mujoco = real_mujoco

@@ -1,6 +1,6 @@
 """Learner testing under realistic delays (issue #5 item 4): sample rate x valve speed on the twin.
 
-Each setting is one goal-babbling run (``experiments.babble.run_trial``, Table II learner, same seed and
+Each setting is one goal-babbling run (``experiments.babble.babble_trial``, Table II learner, same seed and
 grid for all) on a TwinPlant with
 
 * sample rate r: the learner's sample period 1/r (the paper's robot: 5 Hz, Sec. IV-A). A lower rate gives
@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.babble import TrialConfig, TrialResult, default_grid, plant_factory_for, run_trial
+from experiments.babble import TrialConfig, TrialResult, babble_trial, default_grid, plant_factory_for
 
 
 @dataclass(frozen=True)
@@ -173,7 +173,7 @@ def run_delay_sweep(
         out = Path(out)
         atomic_write_json(out / "config.json", to_jsonable(config))
         atomic_write_json(out / "grid.json", grid.to_dict())
-    flat = run_parallel(run_trial, tasks, workers=workers)
+    flat = run_parallel(babble_trial, tasks, workers=workers)
     results = [SettingResult(r, k_v, flat[k * config.trials : (k + 1) * config.trials]) for k, (r, k_v) in enumerate(settings)]
     rows = [s.summary() for s in results]
     if out is not None:

@@ -1,6 +1,6 @@
 """Nonstationary goal babbling, Figs. 10a, 10b and 11 (Sec. V-B, V-C), and the Table I drift (II-C).
 
-One trial (:func:`run_trial`): a fresh plant (CC or twin) gets ``plant.set_condition(ns.condition_at(t))``
+One trial (:func:`nonstationary_trial`, through experiments.runner): a fresh plant (CC or twin) gets ``plant.set_condition(ns.condition_at(t))``
 every ``condition_every`` samples of a schedule ramping from T_s = ``onset`` to T = ``samples``; goal
 babbling with Table II parameters runs on it with learning on. At T_s the whole babbler (learner,
 exploration, random streams and plant) is deep-copied and the copy continues with ``learning = False``
@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 
 from bha_twin.io import atomic_savez, atomic_write_json, atomic_write_text
 from bha_twin.nonstationary import Growth, Nonstationarity, Ramp, SensorDrift, ShrinkingRanges
+from experiments.runner import Trial
 from learning.evaluation import evaluate
 from learning.goal_babbling import BabblingConfig, GoalBabbler
 from learning.metrics import performance
@@ -142,16 +143,6 @@ def default_grid(config: NonstationaryConfig) -> GridSpec:
     return babble_grid(tc, default_plant_factory("cc"))
 
 
-def _track_growth(b: GoalBabbler, X: NDArray[np.float64], gamma: float, gamma0: float, psi_home0: NDArray[np.float64], q_home0: NDArray[np.float64]) -> None:
-    """Targets, psi_home and q_home of the exploration follow the body (growth only)."""
-    b.exploration.targets = psi(gamma * X)
-    ph = psi_home0.copy()
-    ph[0] *= gamma / gamma0
-    b.exploration.psi_home = ph
-    b.psi_home = ph
-    b.exploration.q_home = q_home0 * (gamma / gamma0)
-
-
 def learning_off_branch(babbler: GoalBabbler) -> GoalBabbler:
     """The learning-off comparison at T_s: an exact copy (learner, exploration, random streams, plant)
     that keeps exploring with g frozen (``learning = False``: no prototype insertion, no update)."""
@@ -160,8 +151,66 @@ def learning_off_branch(babbler: GoalBabbler) -> GoalBabbler:
     return off
 
 
-def run_trial(config: NonstationaryConfig, index: int, seed: int, grid: dict[str, Any], progress: bool | Callable[[str], None] = False) -> dict[str, Any]:
-    """One trial (module-level for experiments.parallel): curves of both branches, JSON-ready.
+class NonstationaryTrial(Trial):
+    """The runner's hooks of one trial: the condition schedule on every branch, growth of the targets
+    and home (learner.retarget), both branches evaluated (errors x 1/gamma), the learning-off copy at T_s."""
+
+    def __init__(self, config: NonstationaryConfig, index: int, seed: int, X: NDArray[np.float64], central: NDArray[np.bool_],
+                 say: Callable[[str], None] | None) -> None:
+        self.config, self.index, self.seed, self.X, self.central, self.say = config, index, seed, X, central, say
+        self.ns = config.schedule(seed)
+        self.samples, self.points, self.resume_s = config.samples, set(config.eval_points()), config.settle_s
+        self.curves: dict[str, dict[str, list]] = {b: {k: [] for k in ("samples", "mean", "median", "max", "errors", "failure_corr")} for b in ("on", "off")}
+        self.gammas: list[float] = []
+
+    def learner(self) -> GoalBabbler:
+        plant = make_plant(self.config, self.seed)
+        cond0 = self.ns.condition_at(0)
+        plant.set_condition(cond0)
+        self.gamma0 = self.gamma_applied = cond0.gamma
+        b = GoalBabbler(plant, psi(self.gamma0 * self.X), self.config.babbling, seed=self.seed)
+        self.psi_home0, self.q_home0 = b.psi_home.copy(), b.q_home.copy()
+        return b
+
+    def condition(self, t: int, branches: dict[str, GoalBabbler]) -> None:
+        if t % self.config.condition_every and t not in self.points:
+            return
+        cond = self.ns.condition_at(t)
+        for b in branches.values():
+            b.plant.set_condition(cond)
+        if self.config.experiment == "fig11" and cond.gamma != self.gamma_applied:  # X*, home follow the body
+            ratio = cond.gamma / self.gamma0
+            for b in branches.values():
+                ph = self.psi_home0.copy()
+                ph[0] *= ratio
+                b.retarget(psi(cond.gamma * self.X), ph, self.q_home0 * ratio)
+            self.gamma_applied = cond.gamma
+
+    def evaluate(self, t: int, branches: dict[str, GoalBabbler]) -> None:
+        g = self.ns.condition_at(t).gamma
+        self.gammas.append(g)
+        for name, b in branches.items():
+            r = evaluate(b.llm, b.plant, g * self.X, seconds=self.config.settle_s)
+            e = np.linalg.norm(r.x - r.x_star, axis=1) / g
+            pf = performance(r.x_star, r.x, r.q_star, r.q, self.central)
+            c = self.curves[name]
+            for k, v in (("samples", t), ("mean", float(e.mean())), ("median", float(np.median(e))), ("max", float(e.max())), ("errors", e),
+                         ("failure_corr", float(pf.failure_corr) if np.isfinite(pf.failure_corr) else float("nan"))):
+                c[k].append(v)
+            if self.say is not None:
+                self.say(f"{self.config.experiment} {self.config.plant} trial {self.index} seed {self.seed} {name} t={t}: mean {e.mean() * 100:.2f} cm, "
+                         f"median {np.median(e) * 100:.2f} cm, max {e.max() * 100:.2f} cm (gamma {g:.3f})")
+
+    def fork(self, t: int, branches: dict[str, GoalBabbler]) -> None:
+        if t == self.config.onset:
+            branches["off"] = learning_off_branch(branches["on"])
+            self.curves["off"] = copy.deepcopy(self.curves["on"])
+
+
+def nonstationary_trial(config: NonstationaryConfig, index: int, seed: int, grid: dict[str, Any],
+                        progress: bool | Callable[[str], None] = False) -> dict[str, Any]:
+    """One trial through experiments.runner (module-level for experiments.parallel): curves of both
+    branches, JSON-ready.
 
     ``progress``: True prints a line per evaluation of each branch, a callable receives those lines.
 
@@ -169,72 +218,19 @@ def run_trial(config: NonstationaryConfig, index: int, seed: int, grid: dict[str
     ``median``, ``max`` (E,) [m, normalised by 1/gamma] and ``errors`` (E, K) (``off`` before T_s is
     the ``on`` branch: they are the same run).
     """
+    from experiments.runner import run_trial
+
     t0 = time.perf_counter()
     spec = GridSpec.from_dict(grid)
-    X = target_grid(spec)
-    central = grid_layer(spec) == 1
-    ns = config.schedule(seed)
-    plant = make_plant(config, seed)
-    cond0 = ns.condition_at(0)
-    plant.set_condition(cond0)
-    gamma0 = cond0.gamma
-    babbler = GoalBabbler(plant, psi(gamma0 * X), config.babbling, seed=seed)
-    psi_home0, q_home0 = babbler.psi_home.copy(), babbler.q_home.copy()
-    growth = config.experiment == "fig11"
-    branches: dict[str, GoalBabbler] = {"on": babbler}
-    curves: dict[str, dict[str, list]] = {b: {"samples": [], "mean": [], "median": [], "max": [], "errors": [], "failure_corr": []} for b in ("on", "off")}
-    gammas: list[float] = []
-    points = set(config.eval_points())
-
-    def evaluate_branch(name: str, b: GoalBabbler, t: int) -> None:
-        g = ns.condition_at(t).gamma
-        xs = g * X
-        r = evaluate(b.llm, b.plant, xs, seconds=config.settle_s)
-        e = np.linalg.norm(r.x - r.x_star, axis=1) / g
-        pf = performance(r.x_star, r.x, r.q_star, r.q, central)
-        c = curves[name]
-        c["samples"].append(t)
-        c["mean"].append(float(e.mean()))
-        c["median"].append(float(np.median(e)))
-        c["max"].append(float(e.max()))
-        c["errors"].append(e)
-        c["failure_corr"].append(float(pf.failure_corr) if np.isfinite(pf.failure_corr) else float("nan"))
-        if progress:
-            say = progress if callable(progress) else partial(print, flush=True)
-            say(f"{config.experiment} {config.plant} trial {index} seed {seed} {name} t={t}: mean {e.mean() * 100:.2f} cm, "
-                  f"median {np.median(e) * 100:.2f} cm, max {e.max() * 100:.2f} cm (gamma {g:.3f})")
-
-    gamma_applied = gamma0
-    for t in range(config.samples + 1):
-        if t % config.condition_every == 0 or t in points:
-            cond = ns.condition_at(t)
-            for b in branches.values():
-                b.plant.set_condition(cond)
-            if growth and cond.gamma != gamma_applied:
-                for b in branches.values():
-                    _track_growth(b, X, cond.gamma, gamma0, psi_home0, q_home0)
-                gamma_applied = cond.gamma
-        if t in points:
-            gammas.append(ns.condition_at(t).gamma)
-            for name, b in branches.items():
-                evaluate_branch(name, b, t)
-                if t < config.samples:
-                    b.resume(seconds=config.settle_s)
-            if t == config.onset:
-                branches["off"] = learning_off_branch(babbler)
-                c_on, c_off = curves["on"], curves["off"]
-                for k in c_on:
-                    c_off[k] = [copy.deepcopy(v) for v in c_on[k]]
-        if t == config.samples:
-            break
-        for b in branches.values():
-            b.step()
-    out: dict[str, Any] = {"index": index, "seed": seed, "samples": curves["on"]["samples"], "gamma": gammas, "wall_s": time.perf_counter() - t0}
+    say = (progress if callable(progress) else partial(print, flush=True)) if progress else None
+    trial = NonstationaryTrial(config, index, seed, target_grid(spec), grid_layer(spec) == 1, say)
+    run_trial(trial)
+    curves = trial.curves
+    out: dict[str, Any] = {"index": index, "seed": seed, "samples": curves["on"]["samples"], "gamma": trial.gammas, "wall_s": time.perf_counter() - t0}
     for name in ("on", "off"):
-        c = curves[name]
-        out[name] = {k: (np.array(v).tolist() if k == "errors" else v) for k, v in c.items()}
+        out[name] = {k: (np.array(v).tolist() if k == "errors" else v) for k, v in curves[name].items()}
     if config.experiment == "fig10b":
-        out["drift"] = {"gain": ns.drift.gain.tolist(), "offset_m": ns.drift.offset.tolist()}
+        out["drift"] = {"gain": trial.ns.drift.gain.tolist(), "offset_m": trial.ns.drift.offset.tolist()}
     return out
 
 
@@ -410,8 +406,8 @@ def run_experiment(
 
 
 def _run_and_save(config: NonstationaryConfig, index: int, seed: int, grid: dict[str, Any], progress: bool | Callable[[str], None], folder: str | None) -> dict[str, Any]:
-    """:func:`run_trial`, and the trial written to ``folder``/trial_<index>.json as soon as it ends."""
-    res = run_trial(config, index, seed, grid, progress)
+    """:func:`nonstationary_trial`, and the trial written to ``folder``/trial_<index>.json as soon as it ends."""
+    res = nonstationary_trial(config, index, seed, grid, progress)
     if folder is not None:
         atomic_write_json(Path(folder) / f"trial_{index}.json", res)
     return res
@@ -479,7 +475,7 @@ _LOG_LINE = re.compile(
 
 def trials_from_log(path: Path, config: NonstationaryConfig, complete_only: bool = True) -> list[dict]:
     """Recover the curves (mean/median/max, no per-target errors) of the trials a run's progress log
-    printed (``run_trial(progress=True)`` lines, 2-decimal cm), e.g. of a run stopped before its last
+    printed (``nonstationary_trial(progress=True)`` lines, 2-decimal cm), e.g. of a run stopped before its last
     trial ended. ``complete_only``: keep only trials whose both branches reached T."""
     per: dict[int, dict[str, Any]] = {}
     for line in Path(path).read_text().splitlines():

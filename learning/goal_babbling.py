@@ -240,6 +240,20 @@ class GoalBabbler:
         self._prev_psi = psi_point(obs.x)
         self._prev_q = np.asarray(obs.q, dtype=np.float64)
 
+    def retarget(self, targets_psi: ArrayLike, psi_home: ArrayLike, q_home: ArrayLike) -> None:
+        """New representative targets psi(X*) (K, 3), home psi_home (3,) and home posture q_home (m,)
+        for a changed body (e.g. growth, Sec. V-C). The current movement goes on to its endpoint; the
+        next goal-directed phase starts from the new home and picks among the new targets."""
+        t = np.asarray(targets_psi, dtype=np.float64)
+        if t.shape != self.exploration.targets.shape or not np.all(np.isfinite(t)):
+            raise ValueError(f"targets_psi: need a finite {self.exploration.targets.shape} array, got shape {t.shape}")
+        ph, qh = (np.asarray(v, dtype=np.float64) for v in (psi_home, q_home))
+        if ph.shape != (3,) or qh.shape != self.q_home.shape:
+            raise ValueError(f"psi_home, q_home: need shapes (3,) and {self.q_home.shape}, got {ph.shape} and {qh.shape}")
+        self.exploration.targets = t
+        self.exploration.psi_home = self.psi_home = ph
+        self.exploration.q_home = self.q_home = qh
+
     # -- state capture (resumable runs) -------------------------------------------------------------
     def state_dict(self) -> dict[str, object]:
         """Everything that determines the learner's future, as arrays + JSON scalars.

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from experiments.babble import TrialConfig, plant_factory_for, result_from_state, result_state, run_experiment, run_trial
+from experiments.babble import TrialConfig, plant_factory_for, result_from_state, result_state, run_experiment, babble_trial
 from experiments.checkpoint import load_checkpoint
 from learning.goal_babbling import GoalBabbler
 from learning.state import flatten_state, unflatten_state
@@ -137,7 +137,7 @@ def test_twin_trial_resumes_bit_exactly(tmp_path, cc_grid):
                       grid_samples=20_000, record_every=5, sample_rate_hz=12.5)
     factory = plant_factory_for(cfg)
     assert factory(0).sample_period == pytest.approx(0.08)
-    full = run_trial(cfg, factory, 0, grid=cc_grid)
+    full = babble_trial(cfg, factory, 0, grid=cc_grid)
 
     class Stop(Exception):
         pass
@@ -147,9 +147,9 @@ def test_twin_trial_resumes_bit_exactly(tmp_path, cc_grid):
             raise Stop
 
     with pytest.raises(Stop):
-        run_trial(cfg, factory, 0, grid=cc_grid, out=tmp_path, progress=stop_at_160)
+        babble_trial(cfg, factory, 0, grid=cc_grid, out=tmp_path, progress=stop_at_160)
     assert load_checkpoint(tmp_path, "trial_0_seed0")["babbler"]["t"] == 80
-    resumed = run_trial(cfg, factory, 0, grid=cc_grid, out=tmp_path, resume=True)
+    resumed = babble_trial(cfg, factory, 0, grid=cc_grid, out=tmp_path, resume=True)
     a, b = full.to_json(), resumed.to_json()
     for d in (a, b):
         d.pop("wall_s")

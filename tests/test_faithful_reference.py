@@ -37,11 +37,11 @@ def _llm_sequence():
 def measure(grid) -> dict:
     """The numbers stored in the reference file (a 6000-sample seeded CC trial + the map sequence)."""
     from bha_twin.ranges import ActuationRanges
-    from experiments.babble import TrialConfig, default_plant_factory, run_trial
+    from experiments.babble import TrialConfig, babble_trial, default_plant_factory
 
     cfg = TrialConfig(plant="cc", samples=6000, eval_every=1000, trials=1, heldout=100)
     plant = default_plant_factory("cc", ranges=ActuationRanges.load(REFERENCE_RANGES))
-    res = run_trial(cfg, plant, 0, grid=grid)
+    res = babble_trial(cfg, plant, 0, grid=grid)
     m, probe = _llm_sequence()
     return {
         "trial": {"samples": res.samples, "mean": res.mean, "median": res.median, "max": res.max,

@@ -151,3 +151,24 @@ def test_eval_hook_also_at_given_sample_counts():
     ts = []
     gb.run(2500, eval_every=1000, hook=lambda t, b: ts.append(t), eval_at=(1500, 1000, 4000))
     assert ts == [0, 1000, 1500, 2000, 2500]
+
+
+def test_retarget_moves_the_targets_and_home_of_the_next_goal_phase(cc_setup):
+    """Growth (Sec. V-C): new targets and home reach the exploration; a bad shape is refused by name."""
+    _, _, X = cc_setup
+    gb = GoalBabbler(make_plant("cc", seed=2), psi(X), seed=2)
+    for _ in range(50):
+        gb.step()
+    ph, qh = gb.psi_home * np.array([1.2, 1.0, 1.0]), gb.q_home * 1.1
+    gb.retarget(psi(1.2 * X), ph, qh)
+    np.testing.assert_array_equal(gb.exploration.targets, psi(1.2 * X))
+    np.testing.assert_array_equal(gb.exploration.psi_home, ph)
+    np.testing.assert_array_equal(gb.exploration.q_home, qh)
+    gb.exploration.psi_star = None  # the next goal-directed phase starts from the new home
+    _, first = gb.exploration.next(gb.q_home)
+    np.testing.assert_array_equal(first, ph)
+    assert any(np.array_equal(gb.exploration.endpoint, t) for t in psi(1.2 * X))
+    with pytest.raises(ValueError, match="targets_psi"):
+        gb.retarget(psi(X)[:5], ph, qh)
+    with pytest.raises(ValueError, match="q_home"):
+        gb.retarget(psi(X), ph, qh[:3])

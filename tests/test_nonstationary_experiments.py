@@ -17,7 +17,7 @@ from experiments.nonstationary import (
     learning_off_branch,
     quick_config,
     run_experiment,
-    run_trial,
+    nonstationary_trial,
     scaled_config,
     table1_drift,
 )
@@ -68,8 +68,8 @@ def test_learning_off_really_freezes_g(grid) -> None:
 
 def test_trials_are_seeded(grid) -> None:
     cfg = quick_config("fig10b", "cc", samples=400, onset=200, eval_every=100)
-    a = run_trial(cfg, 0, 11, grid.to_dict())
-    b = run_trial(cfg, 0, 11, grid.to_dict())
+    a = nonstationary_trial(cfg, 0, 11, grid.to_dict())
+    b = nonstationary_trial(cfg, 0, 11, grid.to_dict())
     assert a["on"]["mean"] == b["on"]["mean"] and a["off"]["max"] == b["off"]["max"]
     assert a["drift"] == b["drift"]
 
@@ -77,7 +77,7 @@ def test_trials_are_seeded(grid) -> None:
 @pytest.mark.parametrize("experiment", ["fig10b", "fig11"])
 def test_quick_twin_trial(experiment: str, grid) -> None:
     cfg = NonstationaryConfig(experiment=experiment, plant="twin", samples=200, onset=100, eval_every=50, trials=1, settle_s=1.0, growth_step=0.05)
-    r = run_trial(cfg, 0, 5, grid.to_dict())
+    r = nonstationary_trial(cfg, 0, 5, grid.to_dict())
     assert len(r["on"]["mean"]) == len(r["off"]["mean"]) == 5
     assert all(np.isfinite(r["on"]["max"])) and all(np.isfinite(r["off"]["max"]))
 
@@ -112,7 +112,7 @@ def test_trials_recovered_from_the_progress_log(grid, tmp_path: Path, capsys) ->
     from experiments.nonstationary import trials_from_log
 
     cfg = quick_config("fig10a", "cc", samples=400, onset=200, eval_every=100)
-    r = run_trial(cfg, 0, 9, grid.to_dict(), progress=True)
+    r = nonstationary_trial(cfg, 0, 9, grid.to_dict(), progress=True)
     log = tmp_path / "run.log"
     log.write_text(capsys.readouterr().out)
     (t,) = trials_from_log(log, cfg)
@@ -157,6 +157,6 @@ def test_drift_readings_reproduce_the_learning_off_error_of_the_experiment() -> 
     grid = default_grid(cfg).to_dict()
     seed = trial_seeds(cfg.seed, 1)[0]
     for units in DRIFT_UNITS:
-        off = run_trial(replace(cfg, drift_units=units), 0, seed, grid)["off"]["mean"][-1]
+        off = nonstationary_trial(replace(cfg, drift_units=units), 0, seed, grid)["off"]["mean"][-1]
         assert res["readings"][units]["trial_draws_off_at_T_m"] == [pytest.approx(off, abs=1e-12)], units
         assert res["readings"][units]["over_draws_mean_m"] > 0
