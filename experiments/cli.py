@@ -23,7 +23,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "evaluate": ("experiments.evaluate", "evaluate a saved learner on Cartesian targets"),
     "validate": ("experiments.validate", "check a plant against the paper (fig3, table1, settling, ...)"),
     "bench": ("experiments.bench", "speed benchmarks (cc, twin, learner, trial)"),
-    "sweep": ("experiments.sweep", "parameter sweeps on the twin (delays: sample rate x actuator lag)"),
+    "sweep": ("experiments.sweep", "parameter sweeps: babble trials over config fields x seeds, on local processes or Ray (preset delays: sample rate x valve speed)"),
     "nonstationary": ("experiments.nonstationary_cli", "Figs. 10a/10b/11 and Table I drift: nonstationary plants, learning on vs off (Sec. V-B, V-C, II-C)"),
     "render": ("experiments.render", "offscreen videos of the twin: babbling, evaluation grid, feedback, posture"),
     "reproduce": ("experiments.reproduce", "reproduce the paper's experiments (sec2, sec4, main, all) into a results folder with report.md"),

@@ -1,7 +1,8 @@
 """Learner testing under realistic delays (issue #5 item 4): sample rate x valve speed on the twin.
 
-Each setting is one goal-babbling run (``experiments.babble.babble_trial``, Table II learner, same seed and
-grid for all) on a TwinPlant with
+A preset of the generic sweep (experiments.sweep, ``bha sweep delays``): each setting is one
+goal-babbling run (``experiments.babble.babble_trial``, Table II learner, same seed and grid for all) on
+a TwinPlant with
 
 * sample rate r: the learner's sample period 1/r (the paper's robot: 5 Hz, Sec. IV-A). A lower rate gives
   the length controller more time per sample, so the observed q_t, x_t are closer to equilibrium;
@@ -10,11 +11,12 @@ grid for all) on a TwinPlant with
   rise is 0.3-0.7 s, `bha validate pneumatics`), set through a ``ModelConfig`` variant.
 
 Learning speed is measured per *sample* (the budget the learner spends) and, in the plot, also per
-*simulated second* of robot time. Settings run in parallel processes (``experiments.parallel``), each
-with its own results subfolder, checkpoints and ``--resume``.
+*simulated second* of robot time. Settings run on the sweep's backends (``--backend processes|ray``),
+each with its own results subfolder, checkpoints and ``--resume``.
 
-Output folder: config.json, sweep.json (all curves and finals), table.md, final_vs_rate.png,
-curves.png, and ``rate<r>hz_valve<k>x/`` per setting (the babble trial files).
+Output folder: the generic sweep's files (config.json, results.json/csv, report.md, a plot per
+parameter), sweep.json (all curves and finals), table.md, final_vs_rate.png, curves.png, and
+``rate<r>hz_valve<k>x/`` per setting (the run rows and the babble trial files).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from experiments.babble import TrialConfig, TrialResult, babble_trial, default_grid, plant_factory_for
+from experiments.babble import TrialConfig, plant_factory_for
 
 
 @dataclass(frozen=True)
@@ -84,41 +86,53 @@ def setting_name(rate_hz: float, valve_slowdown: float) -> str:
 
 
 def _setting_factory(trial: TrialConfig, valve_slowdown: float):
-    from bha_twin.twin_params import ModelConfig, default_params
+    """The plant factory of a setting (as the sweep builds it from its parameters)."""
+    from experiments.sweep_params import apply
 
-    params = default_params()
-    valves = replace(params.pneumatics, conductance=params.pneumatics.conductance / float(valve_slowdown))
-    model = ModelConfig(params=replace(params, pneumatics=valves))
+    trial, model = apply(trial, _params(trial.sample_rate_hz, valve_slowdown))
     return plant_factory_for(trial, config=model)
 
 
-@dataclass
-class SettingResult:
-    rate_hz: float
-    valve_slowdown: float
-    trials: list[TrialResult]
+def _params(rate_hz: float, valve_slowdown: float) -> tuple[tuple[str, float], ...]:
+    """A setting as sweep parameters: the trial's rate and the valves' conductance / k."""
+    from bha_twin.twin_params import default_params
 
-    def summary(self) -> dict[str, Any]:
-        mean = np.array([r.mean for r in self.trials])  # (trials, evaluations)
-        median = np.array([r.median for r in self.trials])
-        samples = list(self.trials[0].samples)
-        period = 1.0 / self.rate_hz
-        first_below = _samples_to_reach(samples, mean.mean(axis=0), 0.05)
-        return {
-            "rate_hz": self.rate_hz,
-            "valve_slowdown": self.valve_slowdown,
+    return (("trial.sample_rate_hz", float(rate_hz)), ("twin.params.pneumatics.conductance", default_params().pneumatics.conductance / float(valve_slowdown)))
+
+
+def preset_runs(config: DelaySweepConfig) -> list:  # noqa: ANN201 - list[experiments.sweep_runs.Run]
+    """The generic sweep's runs of this preset: (rate, valve speed) x trials, in subfolders rate<r>hz_valve<k>x."""
+    from experiments.sweep_runs import make_runs
+
+    settings = [(r, k) for r in config.rates_hz for k in config.valve_slowdowns]
+    seeds = list(range(config.seed, config.seed + config.trials))
+    return make_runs(config.trial_config(config.rates_hz[0]), [_params(r, k) for r, k in settings], seeds,
+                     folders=[setting_name(r, k) for r, k in settings])
+
+
+def summary(rate_hz: float, valve_slowdown: float, runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """One setting's row over its trials (failed runs, if any, left out and listed under ``errors``)."""
+    ok = [r for r in runs if not r.get("error")]
+    row: dict[str, Any] = {"rate_hz": rate_hz, "valve_slowdown": valve_slowdown}
+    if ok:
+        mean, median = np.array([r["mean_m"] for r in ok]), np.array([r["median_m"] for r in ok])  # (trials, evaluations)
+        samples = list(ok[0]["samples"])
+        row.update({
             "samples": samples,
-            "robot_time_s": [s * period for s in samples],
+            "robot_time_s": [s / rate_hz for s in samples],
             "mean_m": mean.mean(axis=0).tolist(),
             "median_m": median.mean(axis=0).tolist(),
             "final_mean_m": float(mean[:, -1].mean()),
             "final_mean_std_m": float(mean[:, -1].std()),
             "final_median_m": float(median[:, -1].mean()),
-            "samples_to_5cm": first_below,
-            "saturated_fraction": float(np.mean([r.saturated_fraction for r in self.trials])),
-            "prototypes": int(np.mean([r.prototypes[-1] for r in self.trials])),
-            "wall_s": float(sum(r.wall_s for r in self.trials)),
-        }
+            "samples_to_5cm": _samples_to_reach(samples, mean.mean(axis=0), 0.05),
+            "saturated_fraction": float(np.mean([r["saturated_fraction"] for r in ok])),
+            "prototypes": int(np.mean([r["prototypes"] for r in ok])),
+            "wall_s": float(sum(r["wall_s"] for r in ok)),
+        })
+    if len(ok) < len(runs):
+        row["errors"] = [f"seed {r['seed']}: {r['error']}" for r in runs if r.get("error")]
+    return row
 
 
 def _samples_to_reach(samples: list[int], curve: np.ndarray, level: float) -> int | None:
@@ -135,52 +149,72 @@ def run_delay_sweep(
     workers: int | None = None,
     resume: bool = False,
     bar: bool = False,
+    backend: str = "processes",
+    address: str | None = None,
 ) -> list[dict[str, Any]]:
-    """Run every (rate, valve speed, trial) in parallel; write the results folder if ``out``; return the summaries.
-
-    ``resume`` continues an interrupted sweep in ``out`` (finished settings are loaded, unfinished ones
-    continue from their last checkpoint).
+    """Every (rate, valve speed, trial) through the generic sweep (experiments.sweep.run_sweep: its
+    results.json/csv, plots and report.md in ``out``); then this preset's sweep.json, table.md and plots.
+    Returns one summary per setting. ``resume`` continues an interrupted sweep in ``out``.
     """
     from bha_twin.io import atomic_write_json, atomic_write_text
-    from experiments.parallel import run_parallel
     from experiments.results import to_jsonable
+    from experiments.sweep import run_sweep
 
     if resume and out is None:
         raise ValueError("resume: needs the results folder (out) of the sweep to resume")
-    import json
-
-    from learning.workspace import GridSpec
-
-    base = config.trial_config(config.rates_hz[0])
-    grid = None
-    if resume:
-        assert out is not None
-        cfg_file, grid_file = Path(out) / "config.json", Path(out) / "grid.json"
-        if cfg_file.is_file() and json.loads(cfg_file.read_text()) != json.loads(json.dumps(to_jsonable(config))):
-            raise ValueError(f"resume: {cfg_file} differs from this sweep's configuration (same options as the sweep to resume?)")
-        if grid_file.is_file():
-            grid = GridSpec.from_dict(json.loads(grid_file.read_text()))
-    if grid is None:
-        grid = default_grid(base, plant_factory_for(base))
-    settings = [(r, k_v) for r in config.rates_hz for k_v in config.valve_slowdowns]
-    tasks = []
-    for k, (r, k_v) in enumerate(settings):
-        trial = config.trial_config(r)
-        sub = None if out is None else Path(out) / setting_name(r, k_v)
-        for i in range(config.trials):
-            tasks.append((trial, _setting_factory(trial, k_v), i, grid, sub, None, resume, bar))
+    runs = preset_runs(config)
+    names = [n for n, _ in runs[0].params]
+    flat = run_sweep(runs, to_jsonable(config), names, out=out, backend=backend, workers=workers, address=address, resume=resume,
+                     bar=bar, plant="twin")
+    n = config.trials
+    settings = [(r, k) for r in config.rates_hz for k in config.valve_slowdowns]
+    rows = [summary(r, k, flat[i * n : (i + 1) * n]) for i, (r, k) in enumerate(settings)]
     if out is not None:
         out = Path(out)
-        atomic_write_json(out / "config.json", to_jsonable(config))
-        atomic_write_json(out / "grid.json", grid.to_dict())
-    flat = run_parallel(babble_trial, tasks, workers=workers)
-    results = [SettingResult(r, k_v, flat[k * config.trials : (k + 1) * config.trials]) for k, (r, k_v) in enumerate(settings)]
-    rows = [s.summary() for s in results]
-    if out is not None:
         atomic_write_json(out / "sweep.json", {"config": to_jsonable(config), "settings": rows})
-        atomic_write_text(out / "table.md", sweep_table(rows) + "\n")
-        plot_sweep(rows, out)
+        done = [r for r in rows if "samples" in r]
+        atomic_write_text(out / "table.md", sweep_table(done) + "\n")
+        if done:
+            plot_sweep(done, out)
     return rows
+
+
+def _config(args):  # noqa: ANN001, ANN202 - argparse.Namespace -> DelaySweepConfig
+    if args.seeds is not None and args.trials is not None:
+        raise ValueError("--seeds, --trials: the same thing for the delays preset; give one")
+    config = quick_config() if args.quick else DelaySweepConfig()
+    overrides = {
+        "rates_hz": tuple(args.rates) if args.rates else None,
+        "valve_slowdowns": tuple(args.valve_slowdown) if args.valve_slowdown else None,
+        "samples": args.samples,
+        "eval_every": args.eval_every,
+        "trials": args.trials or args.seeds,
+        "seed": args.seed,
+    }
+    return replace(config, **{k: v for k, v in overrides.items() if v is not None})
+
+
+def check_preset(args) -> None:  # noqa: ANN001 - argparse.Namespace
+    """`bha sweep delays`: every rate must suit the twin."""
+    config = _config(args)
+    for rate in config.rates_hz:
+        try:
+            plant_factory_for(config.trial_config(rate))(config.seed)
+        except ValueError as exc:
+            raise ValueError(f"--rates: the twin cannot sample at {rate:g} Hz ({exc})") from None
+
+
+def run_preset(args, out: Path) -> int:  # noqa: ANN001 - argparse.Namespace
+    import json
+
+    rows = run_delay_sweep(_config(args), out=out, workers=args.workers, resume=bool(args.resume), bar=not args.json,
+                           backend=args.backend, address=args.address)
+    if args.json:
+        print(json.dumps({"settings": rows, "out": str(out)}))
+    else:
+        print(sweep_table([r for r in rows if "samples" in r]))
+        print(f"results in {out}")
+    return 0
 
 
 def sweep_table(rows: list[dict[str, Any]]) -> str:

@@ -1,0 +1,156 @@
+"""Sweep parameters: ``NAME=V1,V2,...`` over a field of the trial, babbling, feedback or twin config.
+
+Names: ``trial.<field>`` (experiments.babble.TrialConfig, e.g. ``trial.sample_rate_hz``),
+``babbling.<field>`` (learning.goal_babbling.BabblingConfig: ``babbling.sigma``, ``babbling.radius``,
+``babbling.rate``), ``feedback.<field>`` (learning.feedback.FeedbackConfig, with ``trial.feedback=true``)
+and ``twin.<field>`` (bha_twin.twin_params.ModelConfig, dotted into its parameters, e.g.
+``twin.stiffness_scale``, ``twin.params.pneumatics.conductance``; ``--plant twin`` only). Values are
+read by the field's type: numbers, ``true``/``false``, words, ``none`` for an optional field. Several
+names give the product of their values.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import types
+import typing
+from dataclasses import fields, is_dataclass, replace
+from typing import Any
+
+ROOTS = ("trial", "babbling", "feedback", "twin")
+SET_ELSEWHERE = {"trial.plant": "--plant", "trial.seed": "--seed", "trial.trials": "--seeds", "trial.targets": "the targets file"}
+
+Params = tuple[tuple[str, Any], ...]  # (name, value) pairs, in the order the names were given
+
+
+def _root_class(root: str) -> type:
+    if root == "trial":
+        from experiments.babble import TrialConfig
+
+        return TrialConfig
+    if root == "babbling":
+        from learning.goal_babbling import BabblingConfig
+
+        return BabblingConfig
+    if root == "feedback":
+        from learning.feedback import FeedbackConfig
+
+        return FeedbackConfig
+    from bha_twin.twin_params import ModelConfig
+
+    return ModelConfig
+
+
+def field_type(name: str) -> type:
+    """The type of the scalar field ``name`` (ValueError naming it when there is none)."""
+    root, _, path = name.partition(".")
+    if root not in ROOTS or not path:
+        raise ValueError(f"{name}: unknown parameter; names start with {', '.join(r + '.' for r in ROOTS)} (e.g. babbling.sigma)")
+    if name in SET_ELSEWHERE:
+        raise ValueError(f"{name}: set by {SET_ELSEWHERE[name]}, not swept")
+    cls: Any = _root_class(root)
+    parts = path.split(".")
+    for i, part in enumerate(parts):
+        hints = typing.get_type_hints(cls) if is_dataclass(cls) else {}
+        if part not in hints or part not in {f.name for f in fields(cls)}:
+            known = ", ".join(sorted(f.name for f in fields(cls))) if is_dataclass(cls) else "none"
+            raise ValueError(f"{name}: unknown parameter ({'.'.join([root, *parts[:i]])} has {known})")
+        cls = hints[part]
+    if is_dataclass(cls) or _scalar(cls) is None:
+        raise ValueError(f"{name}: not a number, flag or word (a {getattr(cls, '__name__', cls)}); name one of its fields")
+    return cls
+
+
+def _scalar(tp: Any) -> tuple[type, bool] | None:
+    """(base type, optional) of a bool/int/float/str annotation, possibly ``| None``; else None."""
+    args = typing.get_args(tp) if isinstance(tp, types.UnionType) or typing.get_origin(tp) is typing.Union else ()
+    optional = type(None) in args
+    if args:
+        rest = [a for a in args if a is not type(None)]
+        if len(rest) != 1:
+            return None
+        tp = rest[0]
+    return (tp, optional) if tp in (bool, int, float, str) else None
+
+
+def parse_value(name: str, text: str) -> Any:
+    """``text`` as a value of field ``name`` (ValueError naming both)."""
+    base, optional = _scalar(field_type(name))  # type: ignore[misc]
+    t = text.strip()
+    if optional and t.lower() == "none":
+        return None
+    try:
+        if base is bool:
+            if t.lower() not in ("true", "false", "1", "0", "yes", "no"):
+                raise ValueError
+            return t.lower() in ("true", "1", "yes")
+        if base is int:
+            return int(t)
+        if base is float:
+            v = float(t)
+            if not math.isfinite(v):
+                raise ValueError
+            return v
+    except ValueError:
+        kind = {bool: "true or false", int: "an integer", float: "a finite number"}[base]
+        raise ValueError(f"{name}={text}: need {kind}{' or none' if optional else ''}") from None
+    if not t:
+        raise ValueError(f"{name}={text}: need a word")
+    return t
+
+
+def parse_axis(text: str) -> tuple[str, tuple[Any, ...]]:
+    """``NAME=V1,V2,...`` -> (name, values) (ValueError naming what is wrong)."""
+    name, eq, values = text.partition("=")
+    name = name.strip()
+    if not eq or not name or not values.strip():
+        raise ValueError(f"{text}: need NAME=V1,V2,... (e.g. babbling.sigma=0.0025,0.005)")
+    vals = tuple(parse_value(name, v) for v in values.split(","))
+    if len(set(map(repr, vals))) != len(vals):
+        raise ValueError(f"{text}: a value is repeated")
+    return name, vals
+
+
+def grid(axes: list[tuple[str, tuple[Any, ...]]]) -> list[Params]:
+    """Every combination of the axes' values (the first name varies slowest)."""
+    names = [n for n, _ in axes]
+    if len(set(names)) != len(names):
+        raise ValueError(f"{', '.join(sorted({n for n in names if names.count(n) > 1}))}: given twice")
+    return [tuple(zip(names, combo)) for combo in itertools.product(*(v for _, v in axes))]
+
+
+def _set(obj: Any, path: list[str], value: Any) -> Any:
+    if len(path) == 1:
+        return replace(obj, **{path[0]: value})
+    return replace(obj, **{path[0]: _set(getattr(obj, path[0]), path[1:], value)})
+
+
+def apply(trial: Any, params: Params) -> tuple[Any, Any]:
+    """(TrialConfig, ModelConfig or None) of ``trial`` with ``params`` set; the model only when a
+    ``twin.*`` name is given (ValueError naming the parameter whose value a config refuses)."""
+    model = None
+    for name, value in params:
+        root, _, path = name.partition(".")
+        try:
+            if root == "twin":
+                from bha_twin.twin_params import ModelConfig
+
+                if trial.plant != "twin":
+                    raise ValueError("only with --plant twin")
+                model = _set(model or ModelConfig(), path.split("."), value)
+            elif root == "trial":
+                trial = _set(trial, path.split("."), value)
+            else:
+                attr = "babbling" if root == "babbling" else "feedback_config"
+                trial = replace(trial, **{attr: _set(getattr(trial, attr), path.split("."), value)})
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"{name}={value}: {exc}") from None
+    if not trial.feedback and any(n.startswith("feedback.") for n, _ in params):
+        raise ValueError(f"{next(n for n, _ in params if n.startswith('feedback.'))}: the feedback protocol is off; add trial.feedback=true")
+    return trial, model
+
+
+def label(params: Params) -> str:
+    """A folder name for a setting: ``babbling.sigma=0.0025__babbling.radius=0.1``."""
+    return "__".join(f"{n}={v:g}" if isinstance(v, float) else f"{n}={v}" for n, v in params) or "base"

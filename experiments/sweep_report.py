@@ -1,0 +1,104 @@
+"""A sweep's outputs: results.json and results.csv (one row per run), a plot per swept parameter
+(final mean error, mean +- std over seeds, against the value; a line per setting of the other
+parameters) and report.md."""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+CSV_KEYS = ("final_mean_m", "final_median_m", "final_max_m", "prototypes", "saturated_fraction", "heldout_inside_mean_m",
+            "feedback_mean_m", "wall_s", "error")
+
+
+def _setting(row: dict[str, Any], names: list[str]) -> tuple:
+    return tuple(row["params"].get(n) for n in names)
+
+
+def by_setting(rows: list[dict[str, Any]], names: list[str]) -> list[dict[str, Any]]:
+    """Mean and std over seeds of each setting's final errors (failed runs left out, counted)."""
+    groups: dict[tuple, list[dict[str, Any]]] = {}
+    for r in rows:
+        groups.setdefault(_setting(r, names), []).append(r)
+    out = []
+    for key, rs in groups.items():
+        ok = [r for r in rs if not r.get("error")]
+        stat = {}
+        for k in ("final_mean_m", "final_median_m"):
+            v = np.array([r[k] for r in ok], dtype=float)
+            stat[k] = float(v.mean()) if v.size else None
+            stat[k[:-2] + "_std_m"] = float(v.std()) if v.size else None
+        out.append({"params": dict(zip(names, key)), "seeds": [r["seed"] for r in ok], "failed": len(rs) - len(ok), **stat})
+    return out
+
+
+def write_tables(out: Path, config: Any, rows: list[dict[str, Any]], names: list[str]) -> None:
+    from bha_twin.io import atomic_write_json, atomic_write_text
+
+    atomic_write_json(out / "results.json", {"config": config, "runs": rows, "settings": by_setting(rows, names)})
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow([*names, "seed", *CSV_KEYS])
+    for r in rows:
+        w.writerow([*(r["params"].get(n) for n in names), r["seed"], *(r.get(k) for k in CSV_KEYS)])
+    atomic_write_text(out / "results.csv", buf.getvalue())
+
+
+def plot_parameter(out: Path, rows: list[dict[str, Any]], names: list[str], name: str) -> str:
+    """``out``/<name>.png; returns the file name."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from experiments.results import save_figure
+
+    others = [n for n in names if n != name]
+    stats = by_setting(rows, names)
+    values = list(dict.fromkeys(s["params"][name] for s in stats))
+    numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    for key in dict.fromkeys(tuple(s["params"][n] for n in others) for s in stats):
+        line = [s for s in stats if tuple(s["params"][n] for n in others) == key and s["final_mean_m"] is not None]
+        x = [s["params"][name] if numeric else values.index(s["params"][name]) for s in line]
+        y = np.array([s["final_mean_m"] for s in line]) * 100
+        e = np.array([s["final_mean_std_m"] for s in line]) * 100
+        lab = ", ".join(f"{n}={v}" for n, v in zip(others, key)) or None
+        ax.errorbar(x, y, yerr=e, marker="o", capsize=3, label=lab)
+    if not numeric:
+        ax.set_xticks(range(len(values)), [str(v) for v in values])
+    ax.set_xlabel(name)
+    ax.set_ylabel("final mean $E^X$ [cm] (mean $\\pm$ std over seeds)")
+    ax.grid(True, alpha=0.3)
+    if others:
+        ax.legend(fontsize=7)
+    file = f"{name}.png"
+    save_figure(fig, out, file)
+    return file
+
+
+def report_md(config: dict[str, Any], rows: list[dict[str, Any]], names: list[str], plots: list[str], wall_s: float) -> str:
+    from experiments.results import markdown_table
+
+    stats = by_setting(rows, names)
+    cm = lambda v: "-" if v is None else f"{v * 100:.2f}"  # noqa: E731
+    body = [[*(s["params"][n] for n in names), len(s["seeds"]), f"{cm(s['final_mean_m'])} ± {cm(s['final_mean_std_m'])}",
+             f"{cm(s['final_median_m'])} ± {cm(s['final_median_std_m'])}", s["failed"]] for s in stats]
+    lines = [
+        "# Sweep", "",
+        f"Plant {config['plant']}, {config['samples']} samples per run, seeds {config['seeds']}, backend {config['backend']}; "
+        f"{len(rows)} runs in {wall_s:.1f} s (this invocation).", "",
+        "Final errors on the K targets after the last sample (cm, mean ± std over the seeds):", "",
+        markdown_table([*names, "seeds", "final mean E^X [cm]", "final median [cm]", "failed"], body), "",
+    ]
+    lines += [f"![{p}]({p})" for p in plots]
+    failed = [r for r in rows if r.get("error")]
+    if failed:
+        lines += ["", "## Failed runs (after one retry)", ""]
+        lines += [f"- {r['params']} seed {r['seed']}: {r['error']}" for r in failed]
+    lines += ["", "Rows per run: results.json, results.csv.", ""]
+    return "\n".join(lines)
