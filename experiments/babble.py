@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bha_twin.io import atomic_savez, atomic_write_bytes, atomic_write_json, atomic_write_text
-from experiments.runner import Trial
+from experiments.runner import Trial, one_blas_thread
 from learning.evaluation import Reached, evaluate, settle_all
 from learning.feedback import FeedbackConfig, run_feedback
 from learning.goal_babbling import BabblingConfig, GoalBabbler
@@ -348,6 +348,7 @@ class BabbleTrial(Trial):
         self.res = result_from_state(state)
 
 
+@one_blas_thread
 def babble_trial(
     config: TrialConfig,
     plant_factory: PlantFactory,

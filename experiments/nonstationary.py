@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from bha_twin.io import atomic_savez, atomic_write_json, atomic_write_text
 from bha_twin.nonstationary import Growth, Nonstationarity, Ramp, SensorDrift, ShrinkingRanges
-from experiments.runner import Trial
+from experiments.runner import Trial, one_blas_thread
 from learning.evaluation import evaluate
 from learning.goal_babbling import BabblingConfig, GoalBabbler
 from learning.metrics import performance
@@ -207,6 +207,7 @@ class NonstationaryTrial(Trial):
             self.curves["off"] = copy.deepcopy(self.curves["on"])
 
 
+@one_blas_thread
 def nonstationary_trial(config: NonstationaryConfig, index: int, seed: int, grid: dict[str, Any],
                         progress: bool | Callable[[str], None] = False) -> dict[str, Any]:
     """One trial through experiments.runner (module-level for experiments.parallel): curves of both

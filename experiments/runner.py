@@ -168,6 +168,22 @@ def load_result(folder: Path, stem: str, meta: dict[str, Any]) -> dict[str, Any]
     return unflatten_state(doc["result"], arrays)
 
 
+def one_blas_thread(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Run ``fn`` with BLAS on one thread: a trial's numbers must not depend on the threads of the
+    process's BLAS (a batched evaluation's matrix products sum in another order on two threads, and Ray
+    workers run one), so they are the same in any process, pool or backend."""
+    import functools
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(limits=1, user_api="blas"):
+            return fn(*args, **kwargs)
+
+    return wrapper
+
+
 class TrialProgress:
     """Progress of one trial: a tqdm bar on a terminal, else (if ``verbose``) one line per evaluation.
 

@@ -71,9 +71,11 @@ def run_sweep(runs: list, config_doc: dict[str, Any], names: list[str], out: Pat
     rows = execute(runs, grid, out, backend=backend, workers=workers, address=address, resume=resume, bar=bar)
     if out is not None:
         swept = [n for n in names if len({repr(r["params"][n]) for r in rows}) > 1]
-        plots = [rep.plot_parameter(out, rows, names, n) for n in swept]
+        seeds = sorted({r.seed for r in runs})
+        title = f"{plant} plant, {runs[0].trial.samples} samples, {len(seeds)} seed(s)"
+        plots = [rep.plot_parameter(out, rows, names, n, title) for n in swept]
         rep.write_tables(out, doc, rows, names)
-        info = {"plant": plant, "samples": runs[0].trial.samples, "seeds": sorted({r.seed for r in runs}), "backend": backend}
+        info = {"plant": plant, "samples": runs[0].trial.samples, "seeds": seeds, "backend": backend}
         atomic_write_text(out / "report.md", rep.report_md(info, rows, names, plots, time.perf_counter() - t0))
     return rows
 

@@ -48,7 +48,7 @@ def write_tables(out: Path, config: Any, rows: list[dict[str, Any]], names: list
     atomic_write_text(out / "results.csv", buf.getvalue())
 
 
-def plot_parameter(out: Path, rows: list[dict[str, Any]], names: list[str], name: str) -> str:
+def plot_parameter(out: Path, rows: list[dict[str, Any]], names: list[str], name: str, title: str = "") -> str:
     """``out``/<name>.png; returns the file name."""
     import matplotlib
 
@@ -74,6 +74,7 @@ def plot_parameter(out: Path, rows: list[dict[str, Any]], names: list[str], name
     ax.set_xlabel(name)
     ax.set_ylabel("final mean $E^X$ [cm] (mean $\\pm$ std over seeds)")
     ax.grid(True, alpha=0.3)
+    ax.set_title(title, fontsize=9)
     if others:
         ax.legend(fontsize=7)
     file = f"{name}.png"
