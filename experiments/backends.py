@@ -5,8 +5,8 @@ submitted once more, then its error is yielded as one line: the sweep goes on (R
 task whose worker died, ``max_retries=1``). Every run's numbers depend only on its arguments
 (explicit seeds), so both backends give the same numbers.
 
-Ray: with no address a local runtime is started (``ray.init(num_cpus=workers)``) and stopped at the
-end; ``address`` (``--address``, else ``RAY_ADDRESS``) joins an existing cluster
+Ray: with no address a local runtime is started (``ray.init(address="local", num_cpus=workers)``, on
+loopback) and stopped at the end; ``address`` (``--address``, else ``RAY_ADDRESS``) joins an existing cluster
 (``ray start --head`` prints the address). A runtime already initialised by the caller is used as is.
 """
 
@@ -23,15 +23,31 @@ RAY_MISSING = "--backend: ray is not installed (pip install 'bha-twin[ray]', or 
 Outcome = tuple[int, Any, str | None]  # (task index, result or None, error line or None)
 
 
-def check_backend(name: str) -> None:
+def check_backend(name: str, address: str | None = None) -> None:
     """ValueError (one line, naming --backend) when ``name`` cannot run here."""
     if name not in BACKENDS:
         raise ValueError(f"--backend: choose one of {', '.join(BACKENDS)}, got {name!r}")
     if name == "ray":
-        try:
-            import ray  # noqa: F401
-        except ImportError:
-            raise ValueError(RAY_MISSING) from None
+        _import_ray(address)
+
+
+def _import_ray(address: str | None) -> Any:
+    """The ray module; for a local runtime (no address) bound to loopback, as Ray does on a laptop
+    (read by Ray when it is first imported)."""
+    import sys
+
+    if not _address(address) and "ray" not in sys.modules:
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+    try:
+        import ray
+    except ImportError:
+        raise ValueError(RAY_MISSING) from None
+    return ray
+
+
+def _address(address: str | None) -> str | None:
+    """``address``, else $RAY_ADDRESS, else None (a local runtime)."""
+    return address or os.environ.get("RAY_ADDRESS") or None
 
 
 def error_line(exc: BaseException) -> str:
@@ -46,11 +62,11 @@ def stream(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], backend: st
 
     ``fn`` must be a module-level function (sent by reference to the workers).
     """
-    check_backend(backend)
+    check_backend(backend, address)
     if not tasks:
         return iter(())
     if backend == "ray":
-        return _ray(fn, tasks, workers, address or os.environ.get("RAY_ADDRESS") or None)
+        return _ray(fn, tasks, workers, _address(address))
     return _processes(fn, tasks, workers)
 
 
@@ -90,9 +106,9 @@ def _in_process(fn: Callable[..., Any], i: int, task: tuple[Any, ...]) -> Outcom
 def _ray(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], workers: int | None, address: str | None) -> Iterator[Outcome]:
     import logging
 
-    import ray
-
     from experiments.parallel import default_workers
+
+    ray = _import_ray(address)
 
     own = not ray.is_initialized()
     if own:  # worker output stays off the driver's stdout (the sweep's JSON)
@@ -100,7 +116,8 @@ def _ray(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], workers: int 
         if address:
             ray.init(address=address, **opts)
         else:
-            ray.init(num_cpus=workers or default_workers(), include_dashboard=False, **opts)
+            # "local": always a new runtime, never a cluster that `ray start` left on this machine
+            ray.init(address="local", num_cpus=workers or default_workers(), include_dashboard=False, **opts)
     try:
         # Ray retries a crashed worker itself; a raising run is submitted again here, once (Ray's own
         # exception retry would print its notice on the driver's stdout, into the sweep's JSON).

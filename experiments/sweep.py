@@ -135,7 +135,7 @@ def check(args: argparse.Namespace) -> None:
     from experiments.backends import check_backend
     from experiments.sweep_runs import check_plants
 
-    check_backend(args.backend)
+    check_backend(args.backend, args.address)
     if args.address and args.backend != "ray":
         raise ValueError("--address: only with --backend ray")
     if _preset(args):

@@ -125,9 +125,9 @@ def execute(runs: list[Run], grid: Any, out: Path | None = None, backend: str = 
 
 
 def _cluster(address: str | None) -> bool:
-    import os
+    from experiments.backends import _address
 
-    return bool(address or os.environ.get("RAY_ADDRESS"))
+    return _address(address) is not None
 
 
 class _RunsBar:

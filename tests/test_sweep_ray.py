@@ -4,6 +4,7 @@ numbers of the process pool, streams results and retries a failed run once (issu
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -12,6 +13,7 @@ from sweep_helpers import always_fail, fail_first_attempt
 from experiments.backends import stream
 from experiments.cli import main
 
+os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")  # the local runtime on loopback (experiments.backends)
 ray = pytest.importorskip("ray", reason="the [ray] extra is not installed")
 
 CONTRACT = ["sweep", "babbling.sigma=0.0025,0.005", "--seeds", "2", "--samples", "600", "--plant", "cc", "--json"]
@@ -22,7 +24,7 @@ def local_ray():
     import logging
 
     # the workers import sweep_helpers from this folder, as the test process does
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR,
+    ray.init(address="local", num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level=logging.ERROR,
              runtime_env={"env_vars": {"PYTHONPATH": str(Path(__file__).parent)}})
     yield
     ray.shutdown()
