@@ -1,8 +1,9 @@
 """Nonstationary goal babbling, Figs. 10a, 10b and 11 (Sec. V-B, V-C), and the Table I drift (II-C).
 
-One trial (:func:`nonstationary_trial`, through experiments.runner): a fresh plant (CC or twin) gets ``plant.set_condition(ns.condition_at(t))``
-every ``condition_every`` samples of a schedule ramping from T_s = ``onset`` to T = ``samples``; goal
-babbling with Table II parameters runs on it with learning on. At T_s the whole babbler (learner,
+One trial (:func:`nonstationary_trial`, hooks of experiments.runner): a fresh plant (CC or twin) gets
+``plant.set_condition(ns.condition_at(t))`` every ``condition_every`` samples of a schedule ramping
+from T_s = ``onset`` to T = ``samples``; goal babbling with Table II parameters runs on it with
+learning on. At T_s the whole babbler (learner,
 exploration, random streams and plant) is deep-copied and the copy continues with ``learning = False``
 ("learning is stopped at the onset of nonstationary behaviour", Sec. V-B): it keeps exploring with a
 frozen g, so both branches see the same plant history and the same random numbers. Both branches are
