@@ -487,8 +487,9 @@ class Potentiometers:
     def measured(self, sensordata: NDArray[np.float64]) -> NDArray[np.float64]:
         """(..., 9) noise-free differenced per-bellow lengths [m]."""
         x = sensordata[..., self.slice]
-        q = x - self.hops
-        q[..., BELLOWS_PER_SEGMENT:] -= x[..., :-BELLOWS_PER_SEGMENT]  # = x @ DIFFERENCE.T, a third of the cost per tick
+        q = x.copy()
+        q[..., BELLOWS_PER_SEGMENT:] -= x[..., :-BELLOWS_PER_SEGMENT]  # = x @ DIFFERENCE.T to the bit, at a third of its cost
+        q -= self.hops
         return q
 
 
