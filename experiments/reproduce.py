@@ -119,7 +119,8 @@ def preset(name: str, quick: bool = False, **overrides: Any) -> ReproduceConfig:
         raise ValueError(f"name: unknown experiment {name!r}; choose one of {', '.join(n for n in NAMES if n not in NONSTATIONARY)}")
     base: dict[str, Any] = dict(experiment=exp, requested=name, quick=quick)
     if exp == "main":
-        base.update(plants=("twin",), trials=1, samples=20_000, eval_every=5_000, babble_video_samples=1000)
+        # 100 held-out points per set: their feedback runs target by target on the twin (2 x 500 took 2 min)
+        base.update(plants=("twin",), trials=1, samples=20_000, eval_every=5_000, babble_video_samples=1000, heldout=100)
     if quick:
         base.update(trials=1, samples=600, eval_every=600, heldout=20, grid_samples=20_000, babble_video_samples=12, video_every=4,
                     settle_s=2.0, feedforward_s=1.0, feedback_s=1.0)
