@@ -27,7 +27,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "nonstationary": ("experiments.nonstationary_cli", "Figs. 10a/10b/11 and Table I drift: nonstationary plants, learning on vs off (Sec. V-B, V-C, II-C)"),
     "render": ("experiments.render", "offscreen videos of the twin: babbling, evaluation grid, feedback, posture"),
     "reproduce": ("experiments.reproduce", "reproduce the paper's experiments (sec2, sec4, main, all) into a results folder with report.md"),
-    "main": ("experiments.main_job", "the main job: one 20 000-sample twin trial with evaluation, feedback, videos and a report (about 3 min on 2 cores, see README)"),
+    "main": ("experiments.main_job", "the main job: one 20 000-sample twin trial with evaluation, feedback, videos and a report (about 3 min 15 s on 2 cores, see README)"),
 }
 
 
