@@ -14,8 +14,8 @@ on the K = 120 targets of the targets file, and variants that each change one th
 * ``feedback_60s``: the same gain for 60 s instead of 15 s;
 * ``psi_space``: the integrator acting on psi instead of x (learning.feedback ``space``).
 
-On the twin (``--plant twin``, a learner trained on the twin) ``noise`` switches the sensor noise *off*
-instead (the twin has it by default), ``unreachable`` is left out (the CC rows answer it), and two rows
+On the twin (``--plant twin``, a learner trained on the twin) ``noise_off`` switches the sensor noise off
+instead of ``noise`` (the twin has noise by default), ``unreachable`` is left out (the CC rows answer it), and two rows
 test the length controller:
 
 * ``no_band``: no in-position latch (deadband = release = 0): the PI controller integrates every
