@@ -405,9 +405,10 @@ class TwinPlant:
             return np.zeros((n, N_BELLOWS))
         return rng.normal(0.0, sigma, (n, N_BELLOWS)) @ DIFFERENCE.T
 
-    def _measure_lengths(self) -> NDArray[np.float64]:
-        """Per-bellow lengths from the noisy potentiometers, differenced (9,) [m]."""
-        return self.true_lengths + self._tick_noise(1, self._rng)[0]
+    def _measure_lengths(self, q_true: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """Per-bellow lengths from the noisy potentiometers, differenced (9,) [m] (``q_true``: the
+        noise-free ones, if already read)."""
+        return (self.true_lengths if q_true is None else q_true) + self._tick_noise(1, self._rng)[0]
 
     def _advance(self, ticks: int, q_star: NDArray[np.float64] | None, setpoint: NDArray[np.float64] | None = None) -> None:
         """``ticks`` ticks of this plant's own simulation (closed loop on q_star, or open loop on setpoint)."""
@@ -433,7 +434,7 @@ class TwinPlant:
 
     def _observe(self) -> Observation:
         q_true, x_true = self.true_lengths, self.effector
-        q = q_true + self._tick_noise(1, self._rng)[0]
+        q = self._measure_lengths(q_true)
         x = x_true + self._rng.normal(0.0, self.noise.marker_noise, 3) if self.noise.marker_noise > 0 else x_true.copy()
         saturated = self.controller.saturated()
         return Observation(

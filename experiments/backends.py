@@ -12,9 +12,8 @@ loopback) and stopped at the end; ``address`` (``--address``, else ``RAY_ADDRESS
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import Future, as_completed
 from typing import Any, Callable, Iterator, Sequence
 
 BACKENDS = ("processes", "ray")
@@ -71,15 +70,14 @@ def stream(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], backend: st
 
 
 def _processes(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], workers: int | None) -> Iterator[Outcome]:
-    from experiments.parallel import default_workers
+    from experiments.parallel import default_workers, spawn_pool
 
     workers = min(default_workers() if workers is None else int(workers), len(tasks))
     if workers <= 1:
         for i, task in enumerate(tasks):
             yield _in_process(fn, i, task)
         return
-    # spawn, not fork: a forked child would inherit OpenGL / MuJoCo state it must not share.
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+    with spawn_pool(workers) as pool:
         futures: dict[Future, tuple[int, int]] = {pool.submit(fn, *task): (i, 1) for i, task in enumerate(tasks)}
         while futures:
             fut = next(as_completed(futures))

@@ -28,6 +28,12 @@ def default_workers() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
+def spawn_pool(workers: int) -> ProcessPoolExecutor:
+    """A pool of ``workers`` processes started by spawn, not fork: a forked child would inherit OpenGL /
+    MuJoCo state it must not share."""
+    return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+
+
 def run_parallel(fn: Callable[..., T], tasks: Sequence[tuple[Any, ...]], workers: int | None = None) -> list[T]:
     """``[fn(*task) for task in tasks]``, computed by up to ``workers`` processes (default: cores).
 
@@ -40,8 +46,7 @@ def run_parallel(fn: Callable[..., T], tasks: Sequence[tuple[Any, ...]], workers
     if workers == 1 or len(tasks) <= 1:
         return [fn(*task) for task in tasks]
     results: list[Any] = [None] * len(tasks)
-    # spawn, not fork: a forked child would inherit OpenGL / MuJoCo state it must not share.
-    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=mp.get_context("spawn")) as pool:
+    with spawn_pool(min(workers, len(tasks))) as pool:
         futures = {pool.submit(fn, *task): i for i, task in enumerate(tasks)}
         for fut in as_completed(futures):
             results[futures[fut]] = fut.result()
