@@ -23,7 +23,10 @@ test the length controller:
 * ``no_band_alpha_0.1``: both.
 
 Each row: feedforward and feedback mean / median [m] and C (eq. 10) after feedback, and the share of
-targets whose last command is outside Q (saturated).
+targets whose last command is outside Q (saturated). The paper row also breaks the targets down by how
+many segments' final commands lie outside Q (``by_saturated_segments``): count, feedforward and feedback
+mean, and the median residual fraction e_fb / e_ff, which an ideal loop of gain 1 leaves at
+(1 - alpha)^75 = 22 %: where the residual of saturated actuators sits.
 """
 
 from __future__ import annotations
@@ -51,9 +54,32 @@ def _row(learner, plant, X, central, cfg: FeedbackConfig) -> dict[str, Any]:
     pf = performance(fb.reached.x_star, fb.reached.x, fb.reached.q_star, fb.reached.q, central)
     ff = performance(fb.feedforward.x_star, fb.feedforward.x, fb.feedforward.q_star, fb.feedforward.q, central)
     ranges = plant.ranges if isinstance(plant, CCPlant) else ActuationRanges.load()  # the twin's measured Q
-    sat = np.abs(ranges.project(fb.reached.q_star) - fb.reached.q_star).max(axis=1) > 1e-9
+    outside = np.abs(ranges.project(fb.reached.q_star) - fb.reached.q_star) > 1e-9  # (N, 9)
     return {"feedforward_mean_m": ff.mean, "feedforward_C": ff.failure_corr, "mean_m": pf.mean, "median_m": pf.median,
-            "C": pf.failure_corr, "saturated_fraction": float(sat.mean()), "diverged": int(fb.diverged.sum())}
+            "C": pf.failure_corr, "saturated_fraction": float(outside.any(axis=1).mean()), "diverged": int(fb.diverged.sum()),
+            "by_saturated_segments": by_saturated_segments(fb.feedforward, fb.reached, outside)}
+
+
+def by_saturated_segments(ff, fb, outside: np.ndarray) -> dict[str, dict[str, float]]:
+    """Targets grouped by the number of segments whose final command is outside Q.
+
+    Args:
+        ff, fb: the feedforward and feedback :class:`learning.feedback.Reached` of N targets.
+        outside: (N, 9) bellows whose final command the projection onto Q moves.
+    Returns:
+        {"0": {...}, ...}: n, feedforward and feedback mean [m], median residual fraction e_fb / e_ff.
+    """
+    from bha_twin.geometry import BELLOWS_PER_SEGMENT, N_SEGMENTS
+
+    e_ff = np.linalg.norm(ff.x_star - ff.x, axis=1)
+    e_fb = np.linalg.norm(fb.x_star - fb.x, axis=1)
+    segments = outside.reshape(len(outside), N_SEGMENTS, BELLOWS_PER_SEGMENT).any(axis=2).sum(axis=1)
+    out = {}
+    for k in np.unique(segments):
+        m = segments == k
+        out[str(int(k))] = {"n": int(m.sum()), "feedforward_mean_m": float(e_ff[m].mean()), "mean_m": float(e_fb[m].mean()),
+                            "median_residual_fraction": float(np.median(e_fb[m] / np.maximum(e_ff[m], 1e-12)))}
+    return out
 
 
 def diagnose(learner_path: Path, targets: Path | None = None, plant: str = "cc") -> dict[str, dict[str, Any]]:
@@ -120,6 +146,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{'variant':14s} ff mean  fb mean  median    C    saturated diverged")
         for k, r in rows.items():
             print(f"{k:14s} {r['feedforward_mean_m'] * 100:6.2f}  {r['mean_m'] * 100:6.2f}  {r['median_m'] * 100:6.2f}  {r['C']:5.2f}  {r['saturated_fraction']:6.2f}  {r['diverged']:4d}")
+        print("paper row by segments with the final command outside Q: n, ff mean, fb mean [cm], median e_fb / e_ff")
+        for k, b in rows["paper"]["by_saturated_segments"].items():
+            print(f"  {k} segments: {b['n']:4d}  {b['feedforward_mean_m'] * 100:6.2f}  {b['mean_m'] * 100:6.2f}  {b['median_residual_fraction']:5.2f}")
     return 0
 
 

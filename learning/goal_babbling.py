@@ -57,7 +57,9 @@ class BabblingConfig:
     # Regressor of g (learning.regressor; "llm" = paper: gradient step of Sec. III-D; "rls" = the same
     # local-linear map, each local model fitted by recursive least squares, learning.rls).
     regressor: str = "llm"
-    rls_forgetting: float = 0.999  # beta of learning.rls [-] per fully responsible sample
+    # beta of learning.rls [-] per fully responsible sample; 0.97 gave the lowest 5-seed mean at 90k on the
+    # CC plant among 0.90-0.995 (learning/README.md, "Alternatives")
+    rls_forgetting: float = 0.97
     rls_prior: float = 1.0  # initial P_k = prior I of learning.rls
 
     def __post_init__(self) -> None:

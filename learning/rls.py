@@ -43,7 +43,7 @@ class RLSLocalLinearMap(LocalLinearMap):
 
     kind = "rls"
 
-    def __init__(self, center: ArrayLike, offset: ArrayLike, radius: float = 0.1, forgetting: float = 0.999,
+    def __init__(self, center: ArrayLike, offset: ArrayLike, radius: float = 0.1, forgetting: float = 0.97,
                  prior: float = 1.0, min_responsibility: float = 1e-4) -> None:
         if not (math.isfinite(forgetting) and 0.0 < forgetting <= 1.0):
             raise ValueError(f"forgetting: need 0 < beta <= 1, got {forgetting!r}")

@@ -33,3 +33,10 @@ def test_cc_diagnosis_rows():
         assert rows[k]["feedforward_mean_m"] == paper["feedforward_mean_m"]
     assert rows["alpha_0.1"]["mean_m"] < paper["mean_m"] and rows["feedback_60s"]["mean_m"] < paper["mean_m"]
     assert rows["interior"]["feedforward_mean_m"] < paper["feedforward_mean_m"] < rows["unreachable"]["feedforward_mean_m"]
+    # the mechanism behind C: targets whose commands stay inside Q converge like an ideal integrator,
+    # (1 - 0.02)^75 = 22 % left, and every segment pinned outside Q leaves more of the error behind
+    groups = paper["by_saturated_segments"]
+    assert sum(g["n"] for g in groups.values()) == 120
+    assert abs(paper["saturated_fraction"] - (1 - groups.get("0", {"n": 0})["n"] / 120)) < 1e-12
+    fractions = [groups[k]["median_residual_fraction"] for k in sorted(groups)]
+    assert 0.15 < fractions[0] < 0.3 and fractions == sorted(fractions) and fractions[-1] > 2 * fractions[0]
