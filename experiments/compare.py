@@ -1,13 +1,14 @@
 """Side-by-side table of `bha babble` runs (mean +- std over trials), as in learning/README.md.
 
-    python -m experiments.compare DIR [DIR ...] [--out FILE.md]
+    python -m experiments.compare DIR [DIR ...] [--out FILE.md] [--plot FILE.png]
 
 One row per run folder (its results.json and config.json): the learner (regressor and options beyond
 Table II), E^X mean at 9000, 30 000 and 90 000 samples (30 000 needs ``bha babble --eval-at 30000``),
 the held-out inside / outside means without and with the Sec. IV-C feedback, the feedback mean on X*
 and the failure correlation before / after feedback. Distances in cm, mean +- std over the trials.
 Every `bha babble` run writes its own row into its report.md (:func:`report_md`); this tool puts
-several runs side by side.
+several runs side by side; ``--plot`` draws their learning curves (mean E^X over the trials against
+samples, ± one std shaded), one line per run.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ def learner_label(babbling: dict[str, Any]) -> str:
     parts = [babbling.get("regressor", "llm")]
     if parts[0] == "rls":
         parts.append(f"beta {babbling['rls_forgetting']:g}")
+        if babbling.get("rls_prior", 1.0) != 1.0:
+            parts.append(f"prior {babbling['rls_prior']:g}")
     for key, name in (("radius", "d"), ("rate", "eta")):
         if babbling.get(key, TABLE_II[key]) != TABLE_II[key]:
             parts.append(f"{name} {babbling[key]:g}")
@@ -69,6 +72,44 @@ def table(dirs: list[Path]) -> str:
     lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
     lines += ["| " + " | ".join(row(d)) + " |" for d in dirs]
     return "\n".join(lines) + "\n\n(cm, mean ± std over seeds; fb = the Sec. IV-C feedback protocol, alpha 0.02)"
+
+
+def curves(folder: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The evaluation points (S,) common to every trial of a run, and the mean and std over trials of
+    E^X there (S,) [m]."""
+    trials = json.loads((Path(folder) / "results.json").read_text())["trials"]
+    common = sorted(set.intersection(*(set(t["samples"]) for t in trials)))
+    e = np.array([[t["mean_m"][t["samples"].index(c)] for c in common] for t in trials])
+    return np.array(common), e.mean(axis=0), e.std(axis=0)
+
+
+def plot(dirs: list[Path], path: Path) -> None:
+    """Learning curves of the runs in ``dirs`` (log scale, cm), written atomically to ``path`` (PNG)."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from bha_twin.io import atomic_write_bytes
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for d in dirs:
+        s, m, sd = curves(d)
+        label = f"{Path(d).name}: {learner_label(json.loads((Path(d) / 'config.json').read_text()).get('babbling', {}))}"
+        ax.plot(s, m * 100, "-o", ms=3, label=label)
+        ax.fill_between(s, (m - sd) * 100, (m + sd) * 100, alpha=0.15)
+    ax.set_yscale("log")
+    ax.set_xlabel("samples t")
+    ax.set_ylabel("mean $E^X$ over X* [cm]")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def report_md(folder: Path, per_trial: str) -> str:
@@ -110,10 +151,13 @@ def main(argv: list[str] | None = None) -> int:
     p = c.Parser(prog="python -m experiments.compare", description=__doc__.splitlines()[0])
     p.add_argument("dirs", type=run_dir, nargs="+", metavar="DIR", help="bha babble run folders")
     p.add_argument("--out", type=c.output_file, default=None, help="also write the table to this markdown file (default: off)")
+    p.add_argument("--plot", type=c.output_file, default=None, help="also draw the runs' learning curves into this PNG file (default: off)")
     args = p.parse_args(argv)
     text = table(args.dirs)
     if args.out is not None:
         atomic_write_text(args.out, text + "\n")
+    if args.plot is not None:
+        plot(args.dirs, args.plot)
     print(text)
     return 0
 

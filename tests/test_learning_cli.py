@@ -56,7 +56,7 @@ def test_eval_at_adds_an_evaluation_and_leaves_the_cc_curve_unchanged(tmp_path, 
 
 
 def test_babble_report_carries_its_comparison_row_and_compare_aggregates_runs(tmp_path, capsys):
-    from experiments.compare import learner_label, main as compare_main, row
+    from experiments.compare import curves, learner_label, main as compare_main, row
 
     for name, extra in (("paper", []), ("alt", ["--rate-half-life", "600", "--radius", "0.08"])):
         assert main(["babble", "--plant", "cc", "--quick", "--samples", "600", "--eval-every", "300", "--heldout", "5",
@@ -65,6 +65,11 @@ def test_babble_report_carries_its_comparison_row_and_compare_aggregates_runs(tm
     alt = row(tmp_path / "alt")
     assert alt[1] == "llm, d 0.08, eta half-life 600" and learner_label({}) == "llm"
     assert "| " + " | ".join(alt) + " |" in (tmp_path / "alt" / "report.md").read_text()
-    assert compare_main([str(tmp_path / "paper"), str(tmp_path / "alt"), "--out", str(tmp_path / "cmp.md")]) == 0
+    assert compare_main([str(tmp_path / "paper"), str(tmp_path / "alt"), "--out", str(tmp_path / "cmp.md"),
+                         "--plot", str(tmp_path / "cmp.png")]) == 0
+    assert (tmp_path / "cmp.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    s, m, sd = curves(tmp_path / "alt")
+    results = json.loads((tmp_path / "alt" / "results.json").read_text())["trials"][0]
+    assert list(s) == results["samples"] and list(m) == results["mean_m"] and not sd.any()  # one trial: no spread
     text = (tmp_path / "cmp.md").read_text()
     assert text.count("(1 seeds)") == 2 and "held-out outside" in text and "outside + fb" in text
