@@ -102,8 +102,9 @@ def plot(dirs: list[Path], path: Path) -> None:
         ax.plot(s, m * 100, "-o", ms=3, label=label)
         ax.fill_between(s, (m - sd) * 100, (m + sd) * 100, alpha=0.15)
     ax.set_yscale("log")
-    for axis_format in (ax.yaxis.set_major_formatter, ax.yaxis.set_minor_formatter):
-        axis_format(matplotlib.ticker.FormatStrFormatter("%g"))  # 2, 3, 10 cm instead of 2 x 10^0
+    # plain numbers (2, 3, 10 cm instead of 2 x 10^0); minor ticks labelled at 2, 3 and 5 only
+    ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
+    ax.yaxis.set_minor_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}" if f"{v:.0e}"[0] in "235" else ""))
     ax.set_xlabel("samples t")
     ax.set_ylabel("mean $E^X$ over X* [cm]")
     ax.grid(True, which="both", alpha=0.3)
