@@ -443,7 +443,6 @@ def save_trial_files(out: Path, stem: str, babbler: GoalBabbler, grid: GridSpec,
                  history_x=res.history_x if res.history_x is not None else np.zeros((0, 3)))
 
 
-
 def summarise(results: list[TrialResult]) -> dict[str, Any]:
     """Mean and spread over trials of the final numbers and of the mean over the last 3 evaluations."""
 

@@ -85,15 +85,13 @@ def curves(folder: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def plot(dirs: list[Path], path: Path) -> None:
     """Learning curves of the runs in ``dirs`` (log scale, cm), written atomically to ``path`` (PNG)."""
-    import io
-
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import matplotlib.ticker
 
-    from bha_twin.io import atomic_write_bytes
+    from experiments.results import save_figure
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for d in dirs:
@@ -109,11 +107,7 @@ def plot(dirs: list[Path], path: Path) -> None:
     ax.set_ylabel("mean $E^X$ over X* [cm]")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    save_figure(fig, Path(path).parent, Path(path).name)
 
 
 def report_md(folder: Path, per_trial: str) -> str:

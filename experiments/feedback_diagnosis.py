@@ -57,22 +57,20 @@ def _row(learner, plant, X, central, cfg: FeedbackConfig) -> dict[str, Any]:
     outside = np.abs(ranges.project(fb.reached.q_star) - fb.reached.q_star) > 1e-9  # (N, 9)
     return {"feedforward_mean_m": ff.mean, "feedforward_C": ff.failure_corr, "mean_m": pf.mean, "median_m": pf.median,
             "C": pf.failure_corr, "saturated_fraction": float(outside.any(axis=1).mean()), "diverged": int(fb.diverged.sum()),
-            "by_saturated_segments": by_saturated_segments(fb.feedforward, fb.reached, outside)}
+            "by_saturated_segments": by_saturated_segments(ff.errors, pf.errors, outside)}
 
 
-def by_saturated_segments(ff, fb, outside: np.ndarray) -> dict[str, dict[str, float]]:
+def by_saturated_segments(e_ff: np.ndarray, e_fb: np.ndarray, outside: np.ndarray) -> dict[str, dict[str, float]]:
     """Targets grouped by the number of segments whose final command is outside Q.
 
     Args:
-        ff, fb: the feedforward and feedback :class:`learning.feedback.Reached` of N targets.
+        e_ff, e_fb: (N,) per-target errors [m] after the feedforward hold and after feedback.
         outside: (N, 9) bellows whose final command the projection onto Q moves.
     Returns:
         {"0": {...}, ...}: n, feedforward and feedback mean [m], median residual fraction e_fb / e_ff.
     """
     from bha_twin.geometry import BELLOWS_PER_SEGMENT, N_SEGMENTS
 
-    e_ff = np.linalg.norm(ff.x_star - ff.x, axis=1)
-    e_fb = np.linalg.norm(fb.x_star - fb.x, axis=1)
     segments = outside.reshape(len(outside), N_SEGMENTS, BELLOWS_PER_SEGMENT).any(axis=2).sum(axis=1)
     out = {}
     for k in np.unique(segments):
