@@ -26,10 +26,10 @@ from typing import Any
 import numpy as np
 
 from bha_twin.nonstationary import DRIFT_UNITS, Nonstationarity, SensorDrift
-from experiments.nonstationary import NonstationaryConfig, default_grid, make_plant
+from experiments.nonstationary import NonstationaryConfig, NonstationaryTrial, default_grid, make_plant
+from experiments.runner import run_trial
 from learning.evaluation import evaluate
-from learning.goal_babbling import GoalBabbler
-from learning.workspace import psi, target_grid
+from learning.workspace import grid_layer, target_grid
 
 
 def _off_error(learner: Any, config: NonstationaryConfig, seed: int, drift: SensorDrift | None, X: np.ndarray) -> float:
@@ -53,15 +53,15 @@ def drift_readings(seed: int = 0, draws: int = 20, config: NonstationaryConfig |
     if (config.experiment, config.plant) != ("fig10b", "cc"):
         raise ValueError(f"config: needs the fig10b experiment on the cc plant, got {config.experiment} on {config.plant}")
     seed = config.seed
-    X = target_grid(default_grid(config))
+    spec = default_grid(config)
+    X, central = target_grid(spec), grid_layer(spec) == 1
     own: dict[str, list[float]] = {u: [] for u in DRIFT_UNITS}
     pooled: dict[str, list[float]] = {u: [] for u in DRIFT_UNITS}
     at_ts = []
-    for trial_seed in trial_seeds(config.seed, config.trials):
-        plant = make_plant(config, trial_seed)
-        babbler = GoalBabbler(plant, psi(X), config.babbling, seed=trial_seed)
-        babbler.run(config.onset, eval_every=config.eval_every, hook=lambda t, b: None)  # re-settles as the experiment does
-        g = babbler.llm
+    for index, trial_seed in enumerate(trial_seeds(config.seed, config.trials)):
+        trial = NonstationaryTrial(config, index, trial_seed, X, central, None)
+        trial.samples = config.onset  # the experiment's own trial up to T_s (its evaluations and re-settling included)
+        g = run_trial(trial)[0]["on"].llm
         at_ts.append(_off_error(g, config, trial_seed, None, X))
         for units in DRIFT_UNITS:
             drift = replace(config, drift_units=units).schedule(trial_seed).drift
