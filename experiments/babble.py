@@ -2,7 +2,7 @@
 
 Each trial: a fresh plant (seeded), X* and the held-out sets from the targets file (models/targets.json,
 ``--targets``; ``--grid`` overrides X*), goal babbling with Table II parameters (or a learner
-alternative: ``--regressor``, ``--rate-half-life``, ``--radius``, learning/README.md), an evaluation on
+alternative: ``--regressor``, ``--rate-half-life``, ``--radius``, ``--average``, learning/README.md), an evaluation on
 the K = 120 targets every ``eval_every`` samples, at ``--eval-at`` and at the end; at the end the
 held-out sets (``--heldout`` points each of inside and outside) and the Cartesian feedback protocol of
 Sec. IV-C on X* and on the held-out sets. The learner is saved as npz. Results folder: config.json,
@@ -334,7 +334,7 @@ class BabbleTrial(Trial):
 
     def evaluate(self, t: int, branches: dict[str, GoalBabbler]) -> None:
         b, res = branches["on"], self.res
-        r: Reached = evaluate(b.llm, b.plant, self.X, seconds=self.config.settle_s)
+        r: Reached = evaluate(b.estimate, b.plant, self.X, seconds=self.config.settle_s)
         pf = performance(r.x_star, r.x, r.q_star, r.q, self.central)
         for name, v in (("samples", int(t)), ("mean", pf.mean), ("median", pf.median), ("max", pf.max), ("angular", pf.angular),
                         ("radial", pf.radial), ("failure_corr", pf.failure_corr), ("prototypes", int(b.llm.size)), ("errors", pf.errors)):
@@ -412,11 +412,11 @@ def babble_trial(
     plant = babbler.plant
     res.saturated_fraction = babbler.stats.saturated / max(1, babbler.stats.samples)
     for name, xs in held.items():  # held-out sets of the targets file (learning.targets), feedforward
-        res.heldout.update(error_stats(name, heldout_errors(evaluate(babbler.llm, plant, xs, seconds=config.settle_s))))
+        res.heldout.update(error_stats(name, heldout_errors(evaluate(babbler.estimate, plant, xs, seconds=config.settle_s))))
     if config.feedback:
-        res.feedback = feedback_summary(babbler.llm, plant, X, central, config.feedback_config, batch, held)
+        res.feedback = feedback_summary(babbler.estimate, plant, X, central, config.feedback_config, batch, held)
         for a in config.feedback_alphas:
-            s = feedback_summary(babbler.llm, plant, X, central, replace(config.feedback_config, alpha=float(a)), batch)
+            s = feedback_summary(babbler.estimate, plant, X, central, replace(config.feedback_config, alpha=float(a)), batch)
             s.pop("errors_m")
             res.feedback_by_alpha[f"{a:g}"] = s
     if babbler.stats.history_x:
@@ -434,7 +434,7 @@ def save_trial_files(out: Path, stem: str, babbler: GoalBabbler, grid: GridSpec,
     """The trial's learner (``stem``.npz, sets ``res.learner_path``) and raw curves (``stem``_curves.npz)."""
     path = out / f"{stem}.npz"
     buf = io.BytesIO()
-    babbler.llm.save(buf, grid_radii=np.array(grid.radii), grid_polar=np.array(grid.polar), psi_home=babbler.psi_home,
+    babbler.estimate.save(buf, grid_radii=np.array(grid.radii), grid_polar=np.array(grid.polar), psi_home=babbler.psi_home,
                      q_home=babbler.q_home, samples=np.array(babbler.t), seed=np.array(res.seed))
     atomic_write_bytes(path, buf.getvalue())
     res.learner_path = str(path)
@@ -741,6 +741,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "rls = the same map, each local model fitted by recursive least squares (learning.rls)")
     parser.add_argument("--rls-forgetting", type=c.fraction, default=BabblingConfig().rls_forgetting, help="rls: forgetting factor beta in (0, 1] per fully responsible sample")
     parser.add_argument("--rls-prior", type=c.positive_float, default=BabblingConfig().rls_prior, help="rls: initial inverse covariance P = prior I")
+    parser.add_argument("--average", type=c.fraction, default=None,
+                        help="option beyond the paper: evaluate, feed back and save the average of the map's parameters "
+                        "over the last fraction C of the updates (learning.averaging; default off)")
     parser.add_argument("--quick", action="store_true", help="short run for tests: 3000 samples, 1 trial, eval every 1000")
 
 
@@ -780,7 +783,8 @@ def config_from_args(args: argparse.Namespace) -> TrialConfig:
         grid_samples=20_000 if quick else 100_000,
         sample_rate_hz=args.rate_hz,
         babbling=replace(BabblingConfig(), rate=args.rate, radius=args.radius, max_weight=args.max_weight, rate_half_life=args.rate_half_life,
-                         regressor=args.regressor, rls_forgetting=args.rls_forgetting, rls_prior=args.rls_prior),
+                         regressor=args.regressor, rls_forgetting=args.rls_forgetting, rls_prior=args.rls_prior,
+                         average=args.average),
         feedback_config=replace(FeedbackConfig(), alpha=args.alpha[0]),
         feedback_alphas=tuple(args.alpha[1:]),
     )

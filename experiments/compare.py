@@ -43,6 +43,8 @@ def learner_label(babbling: dict[str, Any]) -> str:
         parts.append(f"eta half-life {babbling['rate_half_life']:g}")
     if babbling.get("max_weight") is not None:
         parts.append(f"w <= {babbling['max_weight']:g}")
+    if babbling.get("average") is not None:
+        parts.append(f"average {babbling['average']:g}")
     return ", ".join(parts)
 
 

@@ -61,7 +61,7 @@ def drift_readings(seed: int = 0, draws: int = 20, config: NonstationaryConfig |
     for index, trial_seed in enumerate(trial_seeds(config.seed, config.trials)):
         trial = NonstationaryTrial(config, index, trial_seed, X, central, None)
         trial.samples = config.onset  # the experiment's own trial up to T_s (its evaluations and re-settling included)
-        g = run_trial(trial)[0]["on"].llm
+        g = run_trial(trial)[0]["on"].estimate
         at_ts.append(_off_error(g, config, trial_seed, None, X))
         for units in DRIFT_UNITS:
             drift = replace(config, drift_units=units).schedule(trial_seed).drift

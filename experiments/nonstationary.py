@@ -191,7 +191,7 @@ class NonstationaryTrial(Trial):
         g = self.ns.condition_at(t).gamma
         self.gammas.append(g)
         for name, b in branches.items():
-            r = evaluate(b.llm, b.plant, g * self.X, seconds=self.config.settle_s)
+            r = evaluate(b.estimate, b.plant, g * self.X, seconds=self.config.settle_s)
             e = np.linalg.norm(r.x - r.x_star, axis=1) / g
             pf = performance(r.x_star, r.x, r.q_star, r.q, self.central)
             c = self.curves[name]

@@ -25,6 +25,7 @@ from typing import Callable, Iterable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from learning.averaging import ParameterAverage
 from learning.regressor import Regressor
 from learning.paths import GOAL, Exploration
 from learning.perturbation import Perturbation
@@ -61,6 +62,9 @@ class BabblingConfig:
     # CC plant among 0.90-0.995 (learning/README.md, "Alternatives")
     rls_forgetting: float = 0.97
     rls_prior: float = 1.0  # initial P_k = prior I of learning.rls
+    # Deploy the tail average of the map's parameters over the last fraction c of the updates
+    # (learning.averaging; None = paper: the babbling map itself is evaluated, fed back and saved).
+    average: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("delta_psi", "delta_q", "radius", "rate"):
@@ -87,6 +91,8 @@ class BabblingConfig:
             raise ValueError(f"rls_forgetting: need 0 < beta <= 1, got {self.rls_forgetting!r}")
         if not (math.isfinite(self.rls_prior) and self.rls_prior > 0):
             raise ValueError(f"rls_prior: need a finite value > 0, got {self.rls_prior!r}")
+        if self.average is not None and not (math.isfinite(self.average) and 0.0 < self.average <= 1.0):
+            raise ValueError(f"average: need None or a fraction 0 < c <= 1, got {self.average!r}")
 
     def make_regressor(self, center: ArrayLike, offset: ArrayLike) -> "Regressor":
         """The configured inverse estimate, constant ``offset`` with its first local model at ``center``."""
@@ -154,6 +160,7 @@ class GoalBabbler:
         self.psi_home = psi_point(obs.x)
         self._llm = config.make_regressor(self.psi_home, self.q_home)  # the inverse estimate g (learning.regressor)
         self._pending: tuple | None = None  # the last sample's update, applied with the next prediction (see llm)
+        self._average = None if config.average is None else ParameterAverage(config.average)
         self.exploration = Exploration(
             targets_psi, self.psi_home, self.q_home, config.delta_psi, config.delta_q, config.p_home, rng_path
         )
@@ -181,14 +188,29 @@ class GoalBabbler:
         self._apply_pending()
         return self._llm
 
+    @property
+    def estimate(self) -> "Regressor":
+        """The inverse estimate to deploy (evaluate, feed back, save): :attr:`llm`, or its parameter
+        average when ``config.average`` is set (learning.averaging)."""
+        g = self.llm
+        return g if self._average is None else self._average.apply(g)  # type: ignore[arg-type]
+
     def _apply_pending(self) -> None:
         if self._pending is not None:
             pending, self._pending = self._pending, None
             self._llm.update_unchecked(*pending)
+            self._learned()
+
+    def _learned(self) -> None:
+        """After each applied update: average it in (when averaging)."""
+        if self._average is not None:
+            self._average.update(self._llm)  # type: ignore[arg-type]
 
     @llm.setter
     def llm(self, value: "Regressor") -> None:
         self._llm, self._pending = value, None
+        if self._average is not None:
+            self._average.reset()
 
     def step(self) -> Observation:
         """One sample of goal babbling (eq. 3); returns the plant's observation.
@@ -202,7 +224,11 @@ class GoalBabbler:
         if mode == GOAL:
             target: NDArray[np.float64] | None = v
             pending, self._pending = self._pending, None
-            g = self._llm.predict_unchecked(v) if pending is None else self._llm.update_predict(*pending, v)
+            if pending is None:
+                g = self._llm.predict_unchecked(v)
+            else:
+                g = self._llm.update_predict(*pending, v)
+                self._learned()
             q_star = g + self.perturbation(v)
         else:
             target = None
@@ -288,6 +314,7 @@ class GoalBabbler:
             "prev_psi": np.array(self._prev_psi, dtype=np.float64),
             "prev_q": self._prev_q.copy(),
             "llm": self.llm.state_dict(),
+            "average": None if self._average is None else self._average.state_dict(),
             "exploration": self.exploration.state_dict(),
             "perturbation": self.perturbation.state_dict(),
         }
@@ -310,6 +337,8 @@ class GoalBabbler:
         stats = require(st["stats"], ("samples", "home_samples", "saturated", "weight_sum", "history_x"), "BabblingStats")
         self._pending = None
         self._llm.load_state_dict(st["llm"])  # type: ignore[arg-type]
+        if self._average is not None:
+            self._average.load_state_dict(state.get("average"))  # type: ignore[arg-type]
         self.exploration.load_state_dict(st["exploration"])  # type: ignore[arg-type]
         self.perturbation.load_state_dict(st["perturbation"])  # type: ignore[arg-type]
         self.record_every = int(st["record_every"])  # type: ignore[arg-type]

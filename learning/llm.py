@@ -139,6 +139,20 @@ class LocalLinearMap:
         self._set_size(k)
 
     @property
+    def parameters(self) -> NDArray[np.float64]:
+        """(n_out, n_in + 1, K) all [W_k, o_k] as one array: a view of the map's storage, not to be written."""
+        return self._AT.reshape(self.n_out, self.n_in + 1, self.size)
+
+    def with_parameters(self, parameters: NDArray[np.float64]) -> "LocalLinearMap":
+        """A plain local-linear map with this map's prototypes and radius and ``parameters`` (as :attr:`parameters`)."""
+        A = np.asarray(parameters, dtype=np.float64)
+        if A.shape != (self.n_out, self.n_in + 1, self.size) or not np.all(np.isfinite(A)):
+            raise ValueError(f"parameters: need a finite {(self.n_out, self.n_in + 1, self.size)} array, got shape {A.shape}")
+        g = LocalLinearMap(self._PT[:, 0], np.zeros(self.n_out), radius=self.radius)
+        g._set_blocks(self.prototypes, A.transpose(2, 1, 0))
+        return g
+
+    @property
     def prototypes(self) -> NDArray[np.float64]:
         """(K, n_in) prototype centres p_k (a copy)."""
         return np.ascontiguousarray(self._PT.T)

@@ -138,6 +138,7 @@ def _cases(f: dict[str, Path]) -> list[tuple[list[str], str, dict[str, str] | No
         (["babble", "--rls-forgetting", "0"], "--rls-forgetting: need a number in (0, 1], got '0'", None),
         (["babble", "--rls-forgetting", "1.5"], "--rls-forgetting: need a number in (0, 1], got '1.5'", None),
         (["babble", "--rls-forgetting", "nan"], "--rls-forgetting: need a number in (0, 1]", None),
+        (["babble", "--average", "0"], "--average: need a number in (0, 1], got '0'", None),
         (["babble", "--rls-prior", "-1"], "--rls-prior: need a finite number > 0", None),
         (["babble", "--rate-half-life", "0"], "--rate-half-life: need a finite number > 0", None),
         (["babble", "--radius", "-0.1"], "--radius: need a finite number > 0", None),

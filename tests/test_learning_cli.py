@@ -58,12 +58,12 @@ def test_eval_at_adds_an_evaluation_and_leaves_the_cc_curve_unchanged(tmp_path, 
 def test_babble_report_carries_its_comparison_row_and_compare_aggregates_runs(tmp_path, capsys):
     from experiments.compare import curves, learner_label, main as compare_main, row
 
-    for name, extra in (("paper", []), ("alt", ["--rate-half-life", "600", "--radius", "0.08"])):
+    for name, extra in (("paper", []), ("alt", ["--rate-half-life", "600", "--radius", "0.08", "--average", "0.5"])):
         assert main(["babble", "--plant", "cc", "--quick", "--samples", "600", "--eval-every", "300", "--heldout", "5",
                      "--workers", "1", "--out", str(tmp_path / name), "--json", *extra]) == 0
     capsys.readouterr()
     alt = row(tmp_path / "alt")
-    assert alt[1] == "llm, d 0.08, eta half-life 600" and learner_label({}) == "llm"
+    assert alt[1] == "llm, d 0.08, eta half-life 600, average 0.5" and learner_label({}) == "llm"
     assert "| " + " | ".join(alt) + " |" in (tmp_path / "alt" / "report.md").read_text()
     assert compare_main([str(tmp_path / "paper"), str(tmp_path / "alt"), "--out", str(tmp_path / "cmp.md"),
                          "--plot", str(tmp_path / "cmp.png")]) == 0
