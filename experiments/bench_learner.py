@@ -11,7 +11,8 @@ spinning BLAS thread pool.
   ``update_predict`` call, with a realistic number of prototypes (155, the size after a 90 000-sample
   CC trial), inputs spread over the workspace, no insertions during the timing; fastest of 3.
   Target (issue 10) >= 40 000 /s. ``updates_per_s_separate``: the same pairs as two calls
-  (``update_unchecked`` then ``predict_unchecked``).
+  (``update_unchecked`` then ``predict_unchecked``). ``updates_per_s_averaged``: the fused call plus
+  the parameter average of ``--average`` (learning.averaging) after each update.
 * cc_trial_s: CPU seconds of one complete 90 000-sample goal-babbling trial on the CC plant with
   Table II parameters, the packaged target set (models/targets.json; its survey is not part of a
   trial), 11 grid evaluations, 500 points of each held-out set and the feedback protocol on the grid
@@ -36,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from learning.averaging import ParameterAverage
 from learning.llm import LocalLinearMap
 
 
@@ -86,8 +88,14 @@ def bench_updates(repeats: int = 3) -> dict[str, float]:
             m.update_unchecked(inputs[i], targets[i], 1.0, 0.05)
             m.predict_unchecked(inputs[i + 1])
 
+    def averaged() -> None:
+        average = ParameterAverage(0.1)
+        for i in range(n):
+            m.update_predict(inputs[i], targets[i], 1.0, 0.05, inputs[i + 1])
+            average.update(m)
+
     out: dict[str, float] = {"prototypes": float(m.size)}
-    for key, fn in (("updates_per_s", fused), ("updates_per_s_separate", separate)):
+    for key, fn in (("updates_per_s", fused), ("updates_per_s_separate", separate), ("updates_per_s_averaged", averaged)):
         m.load_state_dict(state)  # both from the same map
         best, _, wall = _best(fn, repeats)
         out[key], out[f"{key}_wall"] = n / best, n / min(wall)

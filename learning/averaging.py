@@ -45,21 +45,23 @@ class ParameterAverage:
         """Average in g's parameters after one more update of g (models new since the last call enter as they are)."""
         A = g.parameters
         self.updates += 1
-        m = self._mean
-        if m is None or m.shape[:2] != A.shape[:2]:
-            self._mean = A.copy()
-            return
-        if m.shape[2] != A.shape[2]:
-            grown = A.copy()
-            grown[:, :, : m.shape[2]] = m
-            self._mean = m = grown
+        m = self._aligned(A)
         m += (A - m) * (1.0 / max(1.0, self.fraction * self.updates))
 
     def apply(self, g: LocalLinearMap) -> LocalLinearMap:
         """A plain local-linear map with g's prototypes and radius and the averaged parameters
-        (g itself before the first update)."""
-        A = g.parameters if self._mean is None or self._mean.shape != g.parameters.shape else self._mean
-        return g.with_parameters(A)
+        (g's own before the first update)."""
+        return g.with_parameters(g.parameters if self._mean is None else self._aligned(g.parameters))
+
+    def _aligned(self, A: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The mean, started from A (n_out, n_in + 1, K) or grown by A's models that are new to it."""
+        m = self._mean
+        if m is None or m.shape[:2] != A.shape[:2] or m.shape[2] > A.shape[2]:
+            m = A.copy()
+        elif m.shape[2] < A.shape[2]:
+            m = np.concatenate([m, A[:, :, m.shape[2]:]], axis=2)
+        self._mean = m
+        return m
 
     def reset(self) -> None:
         """Forget the average (e.g. when the babbling map is replaced)."""

@@ -5,7 +5,7 @@ from experiments.bench_learner import bench_cc_trial, bench_updates, reference_s
 
 def test_bench_updates_times_the_fused_and_the_separate_calls():
     r = bench_updates(repeats=1)
-    assert r["prototypes"] > 100 and r["updates_per_s"] > 0 and r["updates_per_s_separate"] > 0
+    assert r["prototypes"] > 100 and r["updates_per_s"] > 0 and r["updates_per_s_separate"] > 0 and r["updates_per_s_averaged"] > 0
     assert r["updates_per_s_wall"] > 0
 
 
