@@ -1,6 +1,6 @@
 """Side-by-side table of `bha babble` runs (mean +- std over trials), as in learning/README.md.
 
-    python -m experiments.compare DIR [DIR ...] [--out FILE.md] [--plot FILE.png]
+    python -m experiments.compare DIR [DIR ...] [--out FILE.md] [--plot FILE.png] [--by-pinned]
 
 One row per run folder (its results.json and config.json): the learner (regressor and options beyond
 Table II), E^X mean at 9000, 30 000 and 90 000 samples (30 000 needs ``bha babble --eval-at 30000``),
@@ -8,7 +8,9 @@ the held-out inside / outside means without and with the Sec. IV-C feedback, the
 and the failure correlation before / after feedback. Distances in cm, mean +- std over the trials.
 Every `bha babble` run writes its own row into its report.md (:func:`report_md`); this tool puts
 several runs side by side; ``--plot`` draws their learning curves (mean E^X over the trials against
-samples, ± one std shaded), one line per run.
+samples, ± one std shaded), one line per run. ``--by-pinned`` adds where the final error sits: the
+last evaluation's E^X over the targets grouped by how many segments' commands g(psi(x*)) lie outside
+Q (models/ranges.json), pooled over the trials (learning/README.md, "Where the error sits").
 """
 
 from __future__ import annotations
@@ -74,6 +76,40 @@ def table(dirs: list[Path]) -> str:
     lines = ["| " + " | ".join(HEADER) + " |", "|" + "---|" * len(HEADER)]
     lines += ["| " + " | ".join(row(d)) + " |" for d in dirs]
     return "\n".join(lines) + "\n\n(cm, mean ± std over seeds; fb = the Sec. IV-C feedback protocol, alpha 0.02)"
+
+
+def by_pinned(folder: Path) -> dict[int, tuple[float, float]]:
+    """{k: (targets per trial, mean E^X [m])} of the run's last evaluation, k = 0..3 segments whose
+    command g(psi(x*)) of the saved learner lies outside Q, pooled over the trials (groups that never
+    occur are left out)."""
+    from bha_twin.ranges import ActuationRanges
+    from experiments.feedback_diagnosis import pinned_segments
+    from learning.llm import LocalLinearMap
+    from learning.workspace import GridSpec, psi, target_grid
+
+    folder = Path(folder)
+    trials = json.loads((folder / "results.json").read_text())["trials"]
+    X = target_grid(GridSpec.from_dict(json.loads((folder / "grid.json").read_text())))
+    ranges = ActuationRanges.load()
+    k_all, e_all = [], []
+    for t in trials:
+        q_star = LocalLinearMap.load(folder / t["learner"]).predict(psi(X))
+        stem = Path(t["learner"]).stem
+        k_all.append(pinned_segments(np.abs(ranges.project(q_star) - q_star) > 1e-9))
+        e_all.append(np.load(folder / f"{stem}_curves.npz")["errors"][-1])
+    k, e = np.concatenate(k_all), np.concatenate(e_all)
+    return {int(j): (float((k == j).sum()) / len(trials), float(e[k == j].mean())) for j in np.unique(k)}
+
+
+def pinned_table(dirs: list[Path]) -> str:
+    """Markdown table of :func:`by_pinned` for the runs in ``dirs``."""
+    lines = ["| run | " + " | ".join(f"{j} pinned: targets, mean" for j in range(4)) + " | mean |", "|" + "---|" * 6]
+    for d in dirs:
+        g = by_pinned(d)
+        cells = [f"{g[j][0]:.1f}, {g[j][1] * 100:.2f}" if j in g else "–" for j in range(4)]
+        total = sum(n * m for n, m in g.values()) / sum(n for n, _ in g.values())
+        lines.append(f"| {Path(d).name} | " + " | ".join(cells) + f" | {total * 100:.2f} |")
+    return "\n".join(lines) + "\n\n(the last evaluation; targets per trial and mean E^X [cm] by segments whose command lies outside Q)"
 
 
 def curves(folder: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -152,8 +188,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("dirs", type=run_dir, nargs="+", metavar="DIR", help="bha babble run folders")
     p.add_argument("--out", type=c.output_file, default=None, help="also write the table to this markdown file (default: off)")
     p.add_argument("--plot", type=c.output_file, default=None, help="also draw the runs' learning curves into this PNG file (default: off)")
+    p.add_argument("--by-pinned", action="store_true",
+                   help="also tabulate the final error by segments whose command lies outside Q (default: off)")
     args = p.parse_args(argv)
-    text = table(args.dirs)
+    text = table(args.dirs) + ("\n\n" + pinned_table(args.dirs) if args.by_pinned else "")
     if args.out is not None:
         atomic_write_text(args.out, text + "\n")
     if args.plot is not None:

@@ -60,6 +60,13 @@ def _row(learner, plant, X, central, cfg: FeedbackConfig) -> dict[str, Any]:
             "by_saturated_segments": by_saturated_segments(ff.errors, pf.errors, outside)}
 
 
+def pinned_segments(outside: np.ndarray) -> np.ndarray:
+    """(N, 9) bellows whose command is outside Q -> (N,) number of segments with at least one such bellow."""
+    from bha_twin.geometry import BELLOWS_PER_SEGMENT, N_SEGMENTS
+
+    return outside.reshape(len(outside), N_SEGMENTS, BELLOWS_PER_SEGMENT).any(axis=2).sum(axis=1)
+
+
 def by_saturated_segments(e_ff: np.ndarray, e_fb: np.ndarray, outside: np.ndarray) -> dict[str, dict[str, float]]:
     """Targets grouped by the number of segments whose final command is outside Q.
 
@@ -69,9 +76,7 @@ def by_saturated_segments(e_ff: np.ndarray, e_fb: np.ndarray, outside: np.ndarra
     Returns:
         {"0": {...}, ...}: n, feedforward and feedback mean [m], median residual fraction e_fb / e_ff.
     """
-    from bha_twin.geometry import BELLOWS_PER_SEGMENT, N_SEGMENTS
-
-    segments = outside.reshape(len(outside), N_SEGMENTS, BELLOWS_PER_SEGMENT).any(axis=2).sum(axis=1)
+    segments = pinned_segments(outside)
     out = {}
     for k in np.unique(segments):
         m = segments == k

@@ -1,8 +1,10 @@
 """`bha babble` and `bha evaluate` (issue #4 item 8): JSON schema and saved learners."""
 
 import json
+from pathlib import Path
 
 import numpy as np
+import pytest
 
 from experiments.cli import main
 
@@ -56,7 +58,7 @@ def test_eval_at_adds_an_evaluation_and_leaves_the_cc_curve_unchanged(tmp_path, 
 
 
 def test_babble_report_carries_its_comparison_row_and_compare_aggregates_runs(tmp_path, capsys):
-    from experiments.compare import curves, learner_label, main as compare_main, row
+    from experiments.compare import by_pinned, curves, learner_label, main as compare_main, row
 
     for name, extra in (("paper", []), ("alt", ["--rate-half-life", "600", "--radius", "0.08", "--average", "0.5"])):
         assert main(["babble", "--plant", "cc", "--quick", "--samples", "600", "--eval-every", "300", "--heldout", "5",
@@ -73,3 +75,12 @@ def test_babble_report_carries_its_comparison_row_and_compare_aggregates_runs(tm
     assert list(s) == results["samples"] and list(m) == results["mean_m"] and not sd.any()  # one trial: no spread
     text = (tmp_path / "cmp.md").read_text()
     assert text.count("(1 seeds)") == 2 and "held-out outside" in text and "outside + fb" in text
+    # where the final error sits: the groups cover every target, and their weighted mean is the run's final mean
+    groups = by_pinned(tmp_path / "alt")
+    last = np.load(tmp_path / "alt" / f"{Path(results['learner']).stem}_curves.npz")["errors"][-1]
+    assert sum(n for n, _ in groups.values()) == len(last) == 120
+    total = sum(n * m for n, m in groups.values()) / sum(n for n, _ in groups.values())
+    assert total == pytest.approx(results["mean_m"][-1], rel=1e-9)
+    assert set(groups) <= {0, 1, 2, 3}
+    assert compare_main([str(tmp_path / "alt"), "--by-pinned"]) == 0
+    assert "0 pinned: targets, mean" in capsys.readouterr().out
