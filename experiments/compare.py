@@ -83,7 +83,7 @@ def by_pinned(folder: Path) -> dict[int, tuple[float, float]]:
     command g(psi(x*)) of the saved learner lies outside Q, pooled over the trials (groups that never
     occur are left out)."""
     from bha_twin.ranges import ActuationRanges
-    from experiments.feedback_diagnosis import pinned_segments
+    from experiments.feedback_diagnosis import outside_q, pinned_segments
     from learning.llm import LocalLinearMap
     from learning.workspace import GridSpec, psi, target_grid
 
@@ -95,7 +95,7 @@ def by_pinned(folder: Path) -> dict[int, tuple[float, float]]:
     for t in trials:
         q_star = LocalLinearMap.load(folder / t["learner"]).predict(psi(X))
         stem = Path(t["learner"]).stem
-        k_all.append(pinned_segments(np.abs(ranges.project(q_star) - q_star) > 1e-9))
+        k_all.append(pinned_segments(outside_q(q_star, ranges)))
         e_all.append(np.load(folder / f"{stem}_curves.npz")["errors"][-1])
     k, e = np.concatenate(k_all), np.concatenate(e_all)
     return {int(j): (float((k == j).sum()) / len(trials), float(e[k == j].mean())) for j in np.unique(k)}

@@ -54,10 +54,15 @@ def _row(learner, plant, X, central, cfg: FeedbackConfig) -> dict[str, Any]:
     pf = performance(fb.reached.x_star, fb.reached.x, fb.reached.q_star, fb.reached.q, central)
     ff = performance(fb.feedforward.x_star, fb.feedforward.x, fb.feedforward.q_star, fb.feedforward.q, central)
     ranges = plant.ranges if isinstance(plant, CCPlant) else ActuationRanges.load()  # the twin's measured Q
-    outside = np.abs(ranges.project(fb.reached.q_star) - fb.reached.q_star) > 1e-9  # (N, 9)
+    outside = outside_q(fb.reached.q_star, ranges)
     return {"feedforward_mean_m": ff.mean, "feedforward_C": ff.failure_corr, "mean_m": pf.mean, "median_m": pf.median,
             "C": pf.failure_corr, "saturated_fraction": float(outside.any(axis=1).mean()), "diverged": int(fb.diverged.sum()),
             "by_saturated_segments": by_saturated_segments(ff.errors, pf.errors, outside)}
+
+
+def outside_q(q_star: np.ndarray, ranges) -> np.ndarray:
+    """(N, 9) commands -> (N, 9) True for the bellows whose command the projection onto Q (ActuationRanges) moves."""
+    return np.abs(ranges.project(q_star) - q_star) > 1e-9
 
 
 def pinned_segments(outside: np.ndarray) -> np.ndarray:

@@ -37,7 +37,7 @@ def floor(learner_path: Path, X: np.ndarray, samples: int = 500) -> dict[str, An
     from bha_twin.kinematics import jacobian
     from bha_twin.ranges import ActuationRanges
     from bha_twin.twin import NoiseParams, TwinPlant
-    from experiments.feedback_diagnosis import pinned_segments
+    from experiments.feedback_diagnosis import outside_q, pinned_segments
     from learning.evaluation import evaluate
     from learning.goal_babbling import GoalBabbler
     from learning.llm import LocalLinearMap
@@ -45,7 +45,7 @@ def floor(learner_path: Path, X: np.ndarray, samples: int = 500) -> dict[str, An
 
     g = LocalLinearMap.load(learner_path)
     q_star = g.predict(psi(X))
-    k = pinned_segments(np.abs(ActuationRanges.load().project(q_star) - q_star) > 1e-9)
+    k = pinned_segments(outside_q(q_star, ActuationRanges.load()))
     fwd = evaluate(g, TwinPlant(), X)
     rev = evaluate(g, TwinPlant(), X[::-1])
     e_fwd, x_rev = np.linalg.norm(fwd.x - X, axis=1), rev.x[::-1]
