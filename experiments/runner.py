@@ -97,7 +97,7 @@ def run_trial(trial: Trial, checkpoint: Checkpoint | None = None, resume: bool =
 
     ``checkpoint`` (for a single branch; ignored for a plant without get_state/set_state): written
     after every evaluation; ``resume`` continues from it (a fresh start without one). ``progress(t)`` is called
-    every ``progress_every`` samples (if > 0) and at every evaluation point.
+    every ``progress_every`` samples (if > 0), at every evaluation point and once at the checkpoint's t on resume.
     """
     from experiments.checkpoint import supports_state
 
@@ -112,6 +112,8 @@ def run_trial(trial: Trial, checkpoint: Checkpoint | None = None, resume: bool =
         if loaded is not None:
             trial.load_state(loaded[0])
             elapsed, resumed = loaded[1], True
+            if progress is not None:
+                progress(babbler.t)  # a progress bar continues from the checkpoint, not from 0
     points, end, start = set(trial.points), int(trial.samples), babbler.t
     t = start
     while True:

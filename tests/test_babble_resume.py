@@ -189,3 +189,30 @@ def test_cli_rate_hz_reaches_the_plant(tmp_path, capsys):
     cfg = json.loads((tmp_path / "config.json").read_text())
     assert cfg["sample_rate_hz"] == 2.5 and cfg["babbling"]["rate"] == 0.05  # --rate is still the learning rate
     assert plant_factory_for(TrialConfig(sample_rate_hz=2.5))(0).sample_period == 0.4
+
+
+def test_resumed_trial_reports_progress_from_its_checkpoint(tmp_path, cc_grid):
+    """A resumed trial's progress (the tqdm bar of `bha babble`) starts at the checkpoint's t, not at 0."""
+    from experiments.babble import BabbleTrial
+    from experiments.runner import Checkpoint, run_trial
+    from learning.workspace import grid_layer, target_grid
+
+    cfg = replace(SHORT, trials=1)
+    X, central = target_grid(cc_grid), grid_layer(cc_grid) == 1
+
+    def trial() -> BabbleTrial:
+        return BabbleTrial(cfg, plant_factory_for(cfg), 0, X, central, lambda text: None)
+
+    class Stop(Exception):
+        pass
+
+    def stop_at_1000(t: int) -> None:
+        if t == 1000:
+            raise Stop
+
+    checkpoint = Checkpoint(tmp_path, "trial", {})
+    with pytest.raises(Stop):
+        run_trial(trial(), checkpoint, progress=stop_at_1000, progress_every=100)
+    seen: list[int] = []
+    run_trial(trial(), checkpoint, resume=True, progress=seen.append, progress_every=100)
+    assert seen[0] == 500 and seen[1] == 600 and seen[-1] == 2000  # the checkpoint at t = 500, then on
