@@ -2,7 +2,7 @@
 
 Each trial: a fresh plant (seeded), X* and the held-out sets from the targets file (models/targets.json,
 ``--targets``; ``--grid`` overrides X*), goal babbling with Table II parameters (or a learner
-alternative: ``--regressor``, ``--rate-half-life``, ``--radius``, ``--average``, learning/README.md), an evaluation on
+alternative: ``--regressor``, ``--rate-half-life``, ``--radius``, ``--average``, ``--range-aware``, learning/README.md), an evaluation on
 the K = 120 targets every ``eval_every`` samples, at ``--eval-at`` and at the end; at the end the
 held-out sets (``--heldout`` points each of inside and outside) and the Cartesian feedback protocol of
 Sec. IV-C on X* and on the held-out sets. The learner is saved as npz. Results folder: config.json,
@@ -744,6 +744,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--average", type=c.fraction, default=None,
                         help="option beyond the paper: evaluate, feed back and save the average of the map's parameters "
                         "over the last fraction C of the updates (learning.averaging; default off)")
+    parser.add_argument("--range-aware", action="store_true",
+                        help="option beyond the paper: deploy g's commands moved into the observed ranges with a forward model "
+                        "fitted to the executed samples (learning.range_aware; default off)")
     parser.add_argument("--quick", action="store_true", help="short run for tests: 3000 samples, 1 trial, eval every 1000")
 
 
@@ -784,7 +787,7 @@ def config_from_args(args: argparse.Namespace) -> TrialConfig:
         sample_rate_hz=args.rate_hz,
         babbling=replace(BabblingConfig(), rate=args.rate, radius=args.radius, max_weight=args.max_weight, rate_half_life=args.rate_half_life,
                          regressor=args.regressor, rls_forgetting=args.rls_forgetting, rls_prior=args.rls_prior,
-                         average=args.average),
+                         average=args.average, range_aware=bool(args.range_aware)),
         feedback_config=replace(FeedbackConfig(), alpha=args.alpha[0]),
         feedback_alphas=tuple(args.alpha[1:]),
     )

@@ -47,6 +47,8 @@ def learner_label(babbling: dict[str, Any]) -> str:
         parts.append(f"w <= {babbling['max_weight']:g}")
     if babbling.get("average") is not None:
         parts.append(f"average {babbling['average']:g}")
+    if babbling.get("range_aware"):
+        parts.append("range-aware")
     return ", ".join(parts)
 
 
@@ -65,7 +67,7 @@ def row(folder: Path) -> list[str]:
     cells += [_ms([t.get("heldout_inside_mean_m") for t in trials]), _ms([f.get("heldout_inside_mean_m") for f in fb]),
               _ms([t.get("heldout_outside_mean_m") for t in trials]), _ms([f.get("heldout_outside_mean_m") for f in fb]),
               _ms([f.get("mean_m") for f in fb])]
-    c_ff = np.nanmean([t["failure_corr"] for t in trials])
+    c_ff = np.nanmean([np.nan if t["failure_corr"] is None else t["failure_corr"] for t in trials])  # None: undefined (no command outside Q)
     c_fb = [f["failure_corr"] for f in fb if f.get("failure_corr") is not None]
     cells.append(f"{c_ff:.2f} / {np.nanmean(c_fb):.2f}" if c_fb else f"{c_ff:.2f} / –")
     return cells

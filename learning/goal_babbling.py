@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from learning.averaging import ParameterAverage
+from learning.range_aware import ObservedSamples, RangeAwareMap
 from learning.regressor import Regressor
 from learning.paths import GOAL, Exploration
 from learning.perturbation import Perturbation
@@ -65,6 +66,9 @@ class BabblingConfig:
     # Deploy the tail average of the map's parameters over the last fraction c of the updates
     # (learning.averaging; None = paper: the babbling map itself is evaluated, fed back and saved).
     average: float | None = None
+    # Deploy g's commands moved into the ranges observed so far, with a forward model fitted to the
+    # executed samples (learning.range_aware; False = paper: commands outside Q are projected by the plant).
+    range_aware: bool = False
 
     def __post_init__(self) -> None:
         for name in ("delta_psi", "delta_q", "radius", "rate"):
@@ -161,6 +165,7 @@ class GoalBabbler:
         self._llm = config.make_regressor(self.psi_home, self.q_home)  # the inverse estimate g (learning.regressor)
         self._pending: tuple | None = None  # the last sample's update, applied with the next prediction (see llm)
         self._average = None if config.average is None else ParameterAverage(config.average)
+        self._samples = ObservedSamples(self.q_home.size) if config.range_aware else None
         self.exploration = Exploration(
             targets_psi, self.psi_home, self.q_home, config.delta_psi, config.delta_q, config.p_home, rng_path
         )
@@ -193,7 +198,11 @@ class GoalBabbler:
         """The inverse estimate to deploy (evaluate, feed back, save): :attr:`llm`, or its parameter
         average when ``config.average`` is set (learning.averaging)."""
         g = self.llm
-        return g if self._average is None else self._average.apply(g)  # type: ignore[arg-type]
+        if self._average is not None:
+            g = self._average.apply(g)  # type: ignore[arg-type]
+        if self._samples is not None and self._samples.n > 300:
+            return RangeAwareMap(g, self._samples.q, self._samples.x)  # type: ignore[return-value]
+        return g
 
     def _apply_pending(self) -> None:
         if self._pending is not None:
@@ -246,6 +255,8 @@ class GoalBabbler:
             rate = self.config.rate if self.config.rate_half_life is None else self.config.rate_at(self.t)
             self._pending = (psi_t, q_t, w, rate)
             self.stats.weight_sum += w
+            if self._samples is not None:
+                self._samples.append(q_t, np.asarray(obs.x, dtype=np.float64))
         self._prev_target = target
         self._prev_psi = psi_t
         self._prev_q = q_t
@@ -315,6 +326,7 @@ class GoalBabbler:
             "prev_q": self._prev_q.copy(),
             "llm": self.llm.state_dict(),
             "average": None if self._average is None else self._average.state_dict(),
+            "samples": None if self._samples is None else self._samples.state_dict(),
             "exploration": self.exploration.state_dict(),
             "perturbation": self.perturbation.state_dict(),
         }
@@ -339,6 +351,8 @@ class GoalBabbler:
         self._llm.load_state_dict(st["llm"])  # type: ignore[arg-type]
         if self._average is not None:
             self._average.load_state_dict(state.get("average"))  # type: ignore[arg-type]
+        if self._samples is not None:
+            self._samples.load_state_dict(state["samples"])  # type: ignore[arg-type]
         self.exploration.load_state_dict(st["exploration"])  # type: ignore[arg-type]
         self.perturbation.load_state_dict(st["perturbation"])  # type: ignore[arg-type]
         self.record_every = int(st["record_every"])  # type: ignore[arg-type]
