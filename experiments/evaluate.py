@@ -41,7 +41,9 @@ def evaluate_learner(
     """Evaluate the learner at ``learner_path`` on a fresh plant; JSON-ready summary."""
     from experiments.plants import make_plant
 
-    learner = LocalLinearMap.load(learner_path)
+    from learning.range_aware import load_deployed
+
+    learner = load_deployed(learner_path)  # a range-aware learner file deploys its corrected commands
     if targets is None:
         meta = LocalLinearMap.load_meta(learner_path)
         if "grid_radii" not in meta:

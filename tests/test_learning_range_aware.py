@@ -89,3 +89,22 @@ def test_babbler_deploys_range_aware_commands_and_round_trips(tmp_path):
     a.estimate.save(tmp_path / "g.npz")  # the learner file carries the samples: loaded, it deploys the same commands
     np.testing.assert_allclose(load_deployed(tmp_path / "g.npz").predict(psi_q), a.estimate.predict(psi_q), atol=1e-12)
     assert isinstance(load_deployed(tmp_path / "g.npz").base, LocalLinearMap)
+
+
+def test_bha_evaluate_deploys_a_range_aware_learner_file(tmp_path):
+    from bha_twin.cc_plant import CCPlant
+    from experiments.evaluate import evaluate_learner
+    from experiments.targets import targets_path
+    from learning.evaluation import evaluate
+    from learning.targets import load_targets
+
+    X = load_targets(targets_path()).targets[::10]
+    b = GoalBabbler(CCPlant(), psi(X), BabblingConfig(range_aware=True), seed=0)
+    for _ in range(1500):
+        b.step()
+    b.estimate.save(tmp_path / "g.npz")
+    direct = evaluate(b.estimate, CCPlant(), X)
+    plain = evaluate(b.llm, CCPlant(), X)
+    got = evaluate_learner(tmp_path / "g.npz", "cc", targets=X)
+    assert got["mean_m"] == pytest.approx(float(np.linalg.norm(direct.x - X, axis=1).mean()), rel=1e-9)
+    assert got["mean_m"] < float(np.linalg.norm(plain.x - X, axis=1).mean())  # and not g's own commands
