@@ -67,9 +67,11 @@ def row(folder: Path) -> list[str]:
     cells += [_ms([t.get("heldout_inside_mean_m") for t in trials]), _ms([f.get("heldout_inside_mean_m") for f in fb]),
               _ms([t.get("heldout_outside_mean_m") for t in trials]), _ms([f.get("heldout_outside_mean_m") for f in fb]),
               _ms([f.get("mean_m") for f in fb])]
-    c_ff = np.nanmean([np.nan if t["failure_corr"] is None else t["failure_corr"] for t in trials])  # None: undefined (no command outside Q)
-    c_fb = [f["failure_corr"] for f in fb if f.get("failure_corr") is not None]
-    cells.append(f"{c_ff:.2f} / {np.nanmean(c_fb):.2f}" if c_fb else f"{c_ff:.2f} / –")
+    def c_mean(values: list[float | None]) -> str:  # None or NaN: C undefined (e.g. no command outside Q)
+        ok = [v for v in values if v is not None and np.isfinite(v)]
+        return f"{np.mean(ok):.2f}" if ok else "–"
+
+    cells.append(f"{c_mean([t['failure_corr'] for t in trials])} / {c_mean([f.get('failure_corr') for f in fb])}")
     return cells
 
 
