@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from learning.averaging import ParameterAverage
-from learning.range_aware import ObservedSamples, RangeAwareMap
+from learning.range_aware import NEIGHBOURS, ObservedSamples, RangeAwareMap
 from learning.regressor import Regressor
 from learning.paths import GOAL, Exploration
 from learning.perturbation import Perturbation
@@ -196,11 +196,12 @@ class GoalBabbler:
     @property
     def estimate(self) -> "Regressor":
         """The inverse estimate to deploy (evaluate, feed back, save): :attr:`llm`, or its parameter
-        average when ``config.average`` is set (learning.averaging)."""
+        average when ``config.average`` is set (learning.averaging), with range-aware commands when
+        ``config.range_aware`` is (learning.range_aware)."""
         g = self.llm
         if self._average is not None:
             g = self._average.apply(g)  # type: ignore[arg-type]
-        if self._samples is not None and self._samples.n > 300:
+        if self._samples is not None and self._samples.n > NEIGHBOURS:  # enough samples for one forward fit
             return RangeAwareMap(g, self._samples.q, self._samples.x)  # type: ignore[return-value]
         return g
 
@@ -350,7 +351,7 @@ class GoalBabbler:
         self._pending = None
         self._llm.load_state_dict(st["llm"])  # type: ignore[arg-type]
         if self._average is not None:
-            self._average.load_state_dict(state.get("average"))  # type: ignore[arg-type]
+            self._average.load_state_dict(state["average"])  # type: ignore[arg-type]
         if self._samples is not None:
             self._samples.load_state_dict(state["samples"])  # type: ignore[arg-type]
         self.exploration.load_state_dict(st["exploration"])  # type: ignore[arg-type]

@@ -18,7 +18,7 @@ linearised step within them, from the nearest executed posture p:
 
     q_c = argmin_{q in Q_hat} ||x_hat(p) + J(p) (q - p) - x*||^2 + mu ||q - q*||^2
 
-(SLSQP; mu [1/m^2 * m^2] keeps the step near g's command along directions that do not move the effector).
+(SLSQP; mu [-] keeps the step near g's command along directions that do not move the effector).
 Commands inside the observed ranges are g's own. Babbling is unchanged: only the deployed map
 (evaluations, feedback, saved learner) is corrected.
 """
@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from learning.workspace import psi_inverse
 
 _SAMPLES_Q, _SAMPLES_X = "range_aware_q", "range_aware_x"  # the learner file's arrays of the samples
+NEIGHBOURS = 300  # postures per local forward fit: well above the 10 unknowns of a fit, local at 90 000 samples
 
 
 class ObservedSamples:
@@ -85,7 +86,7 @@ class RangeAwareMap:
 
     kind = "range_aware"
 
-    def __init__(self, base, samples_q: ArrayLike, samples_x: ArrayLike, group: int = 3, neighbours: int = 300,
+    def __init__(self, base, samples_q: ArrayLike, samples_x: ArrayLike, group: int = 3, neighbours: int = NEIGHBOURS,
                  mu: float = 1e-3) -> None:
         from scipy.spatial import ConvexHull, cKDTree
 
