@@ -410,31 +410,33 @@ def babble_trial(
             show.close()
     babbler, res = branches["on"], trial.res
     plant = babbler.plant
+    deployed = babbler.estimate  # built once: averaging and range-aware deployment copy and index the samples
     res.saturated_fraction = babbler.stats.saturated / max(1, babbler.stats.samples)
     for name, xs in held.items():  # held-out sets of the targets file (learning.targets), feedforward
-        res.heldout.update(error_stats(name, heldout_errors(evaluate(babbler.estimate, plant, xs, seconds=config.settle_s))))
+        res.heldout.update(error_stats(name, heldout_errors(evaluate(deployed, plant, xs, seconds=config.settle_s))))
     if config.feedback:
-        res.feedback = feedback_summary(babbler.estimate, plant, X, central, config.feedback_config, batch, held)
+        res.feedback = feedback_summary(deployed, plant, X, central, config.feedback_config, batch, held)
         for a in config.feedback_alphas:
-            s = feedback_summary(babbler.estimate, plant, X, central, replace(config.feedback_config, alpha=float(a)), batch)
+            s = feedback_summary(deployed, plant, X, central, replace(config.feedback_config, alpha=float(a)), batch)
             s.pop("errors_m")
             res.feedback_by_alpha[f"{a:g}"] = s
     if babbler.stats.history_x:
         res.history_x = np.array(babbler.stats.history_x)
     res.wall_s = earlier_s + time.perf_counter() - t0
     if out is not None:
-        save_trial_files(out, stem, babbler, grid, res, X)
+        save_trial_files(out, stem, babbler, deployed, grid, res, X)
         save_result(out, stem, meta, result_state(res))
         if checkpoint is not None:
             checkpoint.remove()
     return res
 
 
-def save_trial_files(out: Path, stem: str, babbler: GoalBabbler, grid: GridSpec, res: TrialResult, X: NDArray[np.float64]) -> None:
-    """The trial's learner (``stem``.npz, sets ``res.learner_path``) and raw curves (``stem``_curves.npz)."""
+def save_trial_files(out: Path, stem: str, babbler: GoalBabbler, deployed: Any, grid: GridSpec, res: TrialResult,
+                     X: NDArray[np.float64]) -> None:
+    """The trial's deployed learner (``stem``.npz, sets ``res.learner_path``) and raw curves (``stem``_curves.npz)."""
     path = out / f"{stem}.npz"
     buf = io.BytesIO()
-    babbler.estimate.save(buf, grid_radii=np.array(grid.radii), grid_polar=np.array(grid.polar), psi_home=babbler.psi_home,
+    deployed.save(buf, grid_radii=np.array(grid.radii), grid_polar=np.array(grid.polar), psi_home=babbler.psi_home,
                      q_home=babbler.q_home, samples=np.array(babbler.t), seed=np.array(res.seed))
     atomic_write_bytes(path, buf.getvalue())
     res.learner_path = str(path)

@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from learning.workspace import psi_inverse
 
 _SAMPLES_Q, _SAMPLES_X = "range_aware_q", "range_aware_x"  # the learner file's arrays of the samples
+_CHUNK = 1024  # rows of ObservedSamples' first allocation and of the spare room after a load
 NEIGHBOURS = 300  # postures per local forward fit: well above the 10 unknowns of a fit, local at 90 000 samples
 
 
@@ -43,7 +44,7 @@ class ObservedSamples:
 
     def __init__(self, m: int) -> None:
         self.m, self.n = int(m), 0
-        self._q, self._x = np.empty((1024, m)), np.empty((1024, 3))
+        self._q, self._x = np.empty((_CHUNK, m)), np.empty((_CHUNK, 3))
 
     def append(self, q: NDArray[np.float64], x: NDArray[np.float64]) -> None:
         if self.n == len(self._q):  # doubling: amortised O(1) per sample
@@ -69,7 +70,7 @@ class ObservedSamples:
         q, x = (np.asarray(state[k], dtype=np.float64) for k in ("q", "x"))
         if q.ndim != 2 or q.shape[1] != self.m or x.shape != (len(q), 3):
             raise ValueError(f"state: need samples of shapes (n, {self.m}) and (n, 3), got {q.shape} and {x.shape}")
-        self._q, self._x, self.n = np.concatenate([q, np.empty((1024, self.m))]), np.concatenate([x, np.empty((1024, 3))]), len(q)
+        self._q, self._x, self.n = np.concatenate([q, np.empty((_CHUNK, self.m))]), np.concatenate([x, np.empty((_CHUNK, 3))]), len(q)
 
 
 class RangeAwareMap:
@@ -102,6 +103,11 @@ class RangeAwareMap:
         self._normals = [e[:, :-1] for e in eqs]  # inside <=> n . q_segment <= offset
         self._offsets = [-e[:, -1] for e in eqs]
         self._tree = cKDTree(q)
+        g, m = self.group, self.n_out
+        self._constraints = [  # Q_hat as SLSQP inequalities, the same for every command
+            {"type": "ineq", "fun": (lambda q, s=s, n=n, o=o: o - n @ q[s * g : (s + 1) * g]),
+             "jac": (lambda q, s=s, n=n: np.hstack([np.zeros((len(n), s * g)), -n, np.zeros((len(n), m - (s + 1) * g))]))}
+            for s, (n, o) in enumerate(zip(self._normals, self._offsets))]
 
     def inside(self, q: NDArray[np.float64], tol: float = 1e-12) -> bool:
         """Whether posture q (m,) lies in every segment's observed hull."""
@@ -124,16 +130,12 @@ class RangeAwareMap:
             return q_star
         p = self.samples_q[self._tree.query(q_star)[1]]
         x_p, J = self.forward_fit(p)
-        g, m = self.group, self.n_out
-        cons = [{"type": "ineq", "fun": (lambda q, s=s, n=n, o=o: o - n @ q[s * g : (s + 1) * g]),
-                 "jac": (lambda q, s=s, n=n: np.hstack([np.zeros((len(n), s * g)), -n, np.zeros((len(n), m - (s + 1) * g))]))}
-                for s, (n, o) in enumerate(zip(self._normals, self._offsets))]
 
         def objective(q: NDArray[np.float64]) -> tuple[float, NDArray[np.float64]]:
             r, dq = x_p + J @ (q - p) - x_star, q - q_star
             return float(r @ r + self.mu * dq @ dq), 2.0 * (J.T @ r + self.mu * dq)
 
-        res = minimize(objective, p, jac=True, constraints=cons, method="SLSQP", options={"maxiter": 200})
+        res = minimize(objective, p, jac=True, constraints=self._constraints, method="SLSQP", options={"maxiter": 200})
         return res.x if np.all(np.isfinite(res.x)) else p
 
     def predict(self, psi: ArrayLike) -> NDArray[np.float64]:
