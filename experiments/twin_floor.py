@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = c.Parser(prog="python -m experiments.twin_floor", description=__doc__.splitlines()[0])
     parser.add_argument("--learner", type=c.learner_file, required=True, help="learner npz of a bha babble trial on the twin")
     parser.add_argument("--targets", type=c.targets_json, default=None, help="targets file (default: the packaged one)")
-    parser.add_argument("--samples", type=c.count, default=500, help="babbling samples after the first 100 (every second is held; default 500)")
+    parser.add_argument("--samples", type=c.positive_int, default=500, help="babbling samples after the first 100 (every second is held; default 500)")
     parser.add_argument("--json", action="store_true", help="print JSON (default: text)")
     args = parser.parse_args(argv)
     from experiments.targets import targets_path

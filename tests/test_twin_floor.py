@@ -32,3 +32,16 @@ def test_parts_are_consistent_and_the_controller_holds_lengths_within_its_band(t
     assert s["rest_vs_moving_mm"] <= s["length_part_mm"] + s["motion_part_mm"] + 1e-9
     # reached lengths, commanded again: held within the controller's 1.5 mm release band
     assert 0.0 < s["rest_lengths_mm"] < 1.5
+
+
+def test_bad_sample_count_exits_2_naming_the_option(tmp_path, capsys):
+    import pytest
+
+    from experiments.twin_floor import main
+    from learning.llm import LocalLinearMap
+
+    LocalLinearMap(np.array([0.8, 1.5, 1.5]), np.full(9, 0.215)).save(tmp_path / "g.npz")
+    with pytest.raises(SystemExit) as exc:
+        main(["--learner", str(tmp_path / "g.npz"), "--samples", "0"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and "--samples: need an integer >= 1, got '0'" in err and "Traceback" not in err
