@@ -97,8 +97,8 @@ def by_pinned(folder: Path) -> dict[int, tuple[float, float]]:
     ranges = ActuationRanges.load()
     k_all, e_all = [], []
     for t in trials:
-        q_star = LocalLinearMap.load(folder / t["learner"]).predict(psi(X))
-        stem = Path(t["learner"]).stem
+        stem = Path(t["learner"]).stem  # the files of the run's own folder, wherever it was moved
+        q_star = LocalLinearMap.load(folder / f"{stem}.npz").predict(psi(X))
         k_all.append(pinned_segments(outside_q(q_star, ranges)))
         e_all.append(np.load(folder / f"{stem}_curves.npz")["errors"][-1])
     k, e = np.concatenate(k_all), np.concatenate(e_all)
@@ -195,6 +195,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--by-pinned", action="store_true",
                    help="also tabulate the final error by segments whose command lies outside Q (default: off)")
     args = p.parse_args(argv)
+    if args.by_pinned:  # the files by_pinned reads, checked before any work
+        for d in args.dirs:
+            stems = [Path(t["learner"]).stem for t in json.loads((d / "results.json").read_text())["trials"]]
+            for f in [d / "grid.json", *(d / f"{st}.npz" for st in stems), *(d / f"{st}_curves.npz" for st in stems)]:
+                if not f.is_file():
+                    p.error(f"--by-pinned: {d} lacks {f.name}")
     text = table(args.dirs) + ("\n\n" + pinned_table(args.dirs) if args.by_pinned else "")
     if args.out is not None:
         atomic_write_text(args.out, text + "\n")

@@ -84,3 +84,7 @@ def test_babble_report_carries_its_comparison_row_and_compare_aggregates_runs(tm
     assert set(groups) <= {0, 1, 2, 3}
     assert compare_main([str(tmp_path / "alt"), "--by-pinned"]) == 0
     assert "0 pinned: targets, mean" in capsys.readouterr().out
+    (tmp_path / "alt" / f"{Path(results['learner']).stem}_curves.npz").unlink()
+    with pytest.raises(SystemExit) as exc:
+        compare_main([str(tmp_path / "alt"), "--by-pinned"])
+    assert exc.value.code == 2 and "--by-pinned: " in capsys.readouterr().err
