@@ -1,77 +1,82 @@
 """Calibrate segment 3 against the published Table I "before" rows, with an identifiability report.
 
-    python -m bha.twin.calibrate [--max-nfev 40] [--out models/calibration.json]
+    python -m bha.twin.calibrate [--max-nfev 40] [--out models/twin_params.json]
 
 Least squares (scipy.optimize.least_squares, trust-region reflective, bounded to physically plausible
-values) over the nine segment-3 parameters that wear and construction leave free (:data:`FITTED`):
-the three rest lengths (set of each bellow's folds), the segment's axial and bending stiffness, the
-compression stop and the three extension stops (how far each worn bellow unfolds). The bellows' area is
-not fitted: three identical bellows have one area, fixed by their diameter (twin_params.SegmentParams).
-Each residual evaluation builds the twin with the trial parameters (segments 1, 2 derived from them),
-runs the Table I protocol of bha.twin.twin_ranges (open loop, 20 s per combination from the relaxed
-state; gravity, hysteresis, creep and pneumatics on) and compares the differenced cable readings with
-the five published rows (15 numbers).
+values) over the eleven parameters that wear, print tolerance and construction leave free
+(:data:`FITTED`): segment 3's three rest lengths (the set of each chamber's folds), its three chambers'
+wall stiffness (wall thickness varies within one print) and the frame, two chambers' area scale
+(chamber 1's stays 1: statically only force/stiffness ratios are identifiable), chamber 3's extension
+stop (how far the worn chamber unfolds) and the cables' bundle spacing. Chambers 1 and 2 never reach
+their stops in Table I (a fit of all three leaves their Jacobian columns zero), so their stops are not
+fitted. The objective is the sum of
+the residuals' eighth powers (least_squares on r |r|^3 / 4), close to the largest error, on which the
+contract is (<= 2.5 mm): a plain sum of squares lets the largest grow to spare the others (rms 1.46 /
+max 3.09 mm against 1.53 / 2.24 mm here). The chambers' areas come from the section
+(bha.twin.section), not from the fit. Each residual evaluation builds the twin with the trial parameters
+(segments 1, 2 derived from them), runs the Table I protocol of bha.twin.twin_ranges (open loop, 20 s
+per combination from the relaxed state; gravity, hysteresis, creep and pneumatics on) and compares the
+differenced cable readings with the five published rows (15 numbers).
 
 Identifiability: the Jacobian of the residuals at the solution gives the singular values, the condition
 number (on parameters scaled by their bounds' span) and the parameter correlations of the linearised
-fit (J^T J)^-1; all are written with the result to ``--out`` (models/calibration.json) and printed. The
-result is pasted into twin_params.SEG3; the fit starts from the current SEG3, so re-running it is a
-fixed-point check. The paper's numbers are the *target* of the fit; the twin's Table I is always measured
-from its physics.
+fit (J^T J)^-1. The fitted values go to a parameter file (bha.twin.param_file; the shipped one is
+models/twin_params.json) with the report. The fit starts from the shipped values, so re-running it is a
+fixed-point check. The paper's numbers are the *target* of the fit; the twin's Table I is always
+measured from its physics.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
-from bha.twin.geometry import BHAGeometry
 from bha.io import atomic_write_json
+from bha.twin import param_file
 from bha.twin.twin import NoiseParams, TwinPlant
-from bha.twin.twin_params import ModelConfig, TwinParams, default_params
+from bha.twin.twin_params import ModelConfig, TwinParams, apply_values, default_params
 from bha.twin.twin_ranges import PAPER_TABLE1_SEG3, measure_segment, relaxed_state
-from bha import models
 
 COMMAND = "python -m bha.twin.calibrate"
 _ROWS = np.array([list(k) for k in PAPER_TABLE1_SEG3], dtype=float)
 _TARGET = np.array(list(PAPER_TABLE1_SEG3.values()))
+S3 = "segments[2]."
 
-# Candidate parameters: name -> (unit, lower, upper bound), the physically plausible range. "field[i]" is
-# one bellow's entry of a per-bellow field; a bare per-bellow field name sets all three bellows alike.
+# Candidate parameters: path -> (unit, lower, upper bound), the physically plausible range. "field[i]" is
+# one chamber's entry of a per-chamber field; a bare per-chamber field sets all three alike.
 PARAMETERS: dict[str, tuple[str, float, float]] = {
-    **{f"rest_length[{i}]": ("m", 0.165, 0.200) for i in range(3)},
-    # a polyamide bellow: 0.5-20 kN/m over the segment
-    **{f"wall_stiffness{k}": ("N/m", 500.0, 20000.0) for k in ("", "[0]", "[1]", "[2]")},
-    "frame_axial": ("N/m", 0.0, 20000.0),
-    # three bellows of one print: within +-15 % of bellow 1's, the nominal 50 mm bellow (issue 9)
-    **{f"area[{i}]": ("m^2", 0.85 * 1.963e-3, 1.15 * 1.963e-3) for i in (1, 2)},
-    "stop_min": ("m", 0.160, 0.185),  # folds touching 0-2.5 cm below the rest length
+    **{f"{S3}rest_length[{i}]": ("m", 0.165, 0.200) for i in range(3)},
+    **{f"{S3}wall_stiffness{k}": ("N/m", 1000.0, 40000.0) for k in ("", "[0]", "[1]", "[2]")},  # a polyamide chamber
+    f"{S3}frame_axial": ("N/m", 0.0, 40000.0),
+    # three chambers of one print: within +-15 % of their sector's area
+    **{f"{S3}area_scale[{i}]": ("1", 0.85, 1.15) for i in (1, 2)},
+    f"{S3}stop_min": ("m", 0.160, 0.185),  # folds touching 0-2.5 cm below the rest length
     # fully unfolded: above the home posture 0.225 m (a comfortable mid-range posture), below 0.30 m
-    "stop_max": ("m", 0.230, 0.300),
-    **{f"stop_max[{i}]": ("m", 0.230, 0.300) for i in range(3)},
-    "k_stop_cubic": ("N/m^3", 1e8, 3e9),  # stiffer stops need a shorter timestep (twin_params)
-    # the cables' eyelets: on the bellow's axis (0) to just outside a 50 mm bellow's wall (30 mm)
-    "structure.cable_standoff": ("m", 0.0, 0.030),
-    # the bundle's cables side by side in one eyelet block: 0-10 mm apart
-    "structure.cable_spacing": ("m", 0.0, 0.010),
+    **{f"{S3}stop_max{k}": ("m", 0.230, 0.300) for k in ("", "[0]", "[1]", "[2]")},
+    f"{S3}k_stop_cubic": ("N/m^3", 1e8, 3e9),  # stiffer stops need a shorter timestep (twin_params)
+    "structure.cable_spacing": ("m", 0.0, 0.010),  # the bundle's cables side by side in one eyelet block
 }
-# What wear and construction leave free (the rest is fixed by the bellows' geometry or assumed).
 FITTED: tuple[str, ...] = (
-    # bellow 1's area stays at the nominal value: only force/stiffness ratios are identifiable statically
-    *(f"rest_length[{i}]" for i in range(3)), "area[1]", "area[2]", *(f"stop_max[{i}]" for i in range(3)),
-    "wall_stiffness", "frame_axial", "structure.cable_spacing",
+    *(f"{S3}rest_length[{i}]" for i in range(3)), f"{S3}area_scale[1]", f"{S3}area_scale[2]",
+    f"{S3}stop_max[2]", f"{S3}frame_axial", "structure.cable_spacing", *(f"{S3}wall_stiffness[{i}]" for i in range(3)),
 )
 
 
-def _split(name: str) -> tuple[str, int | None]:
-    field, _, idx = name.partition("[")
-    return field, int(idx[:-1]) if idx else None
+def _get(params: TwinParams, path: str) -> float:
+    """The value at ``path`` (a bare per-chamber field: its mean)."""
+    obj: object = params
+    for part in path.split("."):
+        name, _, idx = part.partition("[")
+        obj = getattr(obj, name)
+        if idx:
+            obj = obj[int(idx[:-1])]  # type: ignore[index]
+    return float(np.mean(obj)) if isinstance(obj, tuple) else float(obj)  # type: ignore[arg-type]
 
 
 def bounds(fit: tuple[str, ...] = FITTED) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -80,33 +85,31 @@ def bounds(fit: tuple[str, ...] = FITTED) -> tuple[NDArray[np.float64], NDArray[
 
 
 def to_vector(params: TwinParams, fit: tuple[str, ...] = FITTED) -> NDArray[np.float64]:
-    """The parameters ``fit`` of ``params`` (segment 3's, or ``structure.*``; a shared per-bellow field: its mean)."""
-    out = []
-    for name in fit:
-        owner, name = (params.structure, name[10:]) if name.startswith("structure.") else (params.segments[2], name)
-        field, i = _split(name)
-        v = getattr(owner, field)
-        out.append(v[i] if i is not None else float(np.mean(v)) if isinstance(v, tuple) else v)
-    return np.array(out, dtype=np.float64)
+    """The parameters ``fit`` of ``params``."""
+    return np.array([_get(params, n) for n in fit])
 
 
-def from_vector(v: NDArray[np.float64], base: TwinParams, fit: tuple[str, ...] = FITTED, geometry: BHAGeometry = BHAGeometry()) -> TwinParams:
-    """Inverse of :func:`to_vector`: ``base`` with the fitted values; segments 1, 2 derived from segment 3."""
-    values: dict[str, dict[str, object]] = {"seg": {}, "structure": {}}
+def values(v: NDArray[np.float64], base: TwinParams, fit: tuple[str, ...] = FITTED) -> dict[str, object]:
+    """The fitted values as a parameter file's ``parameters`` (whole fields: lists for per-chamber ones)."""
+    out: dict[str, object] = {}
     for name, x in zip(fit, v):
-        kind, name = ("structure", name[10:]) if name.startswith("structure.") else ("seg", name)
-        owner = base.structure if kind == "structure" else base.segments[2]
-        field, i = _split(name)
-        old = values[kind].get(field, getattr(owner, field))
-        if i is not None:
-            entries = list(old)
-            entries[i] = float(x)
-            values[kind][field] = tuple(entries)
+        field, _, idx = name.rpartition("[") if name.endswith("]") else (name, "", "")
+        current = out.get(field) if idx else None
+        whole = getattr(base.segments[2], field[len(S3):]) if field.startswith(S3) else None
+        if idx:
+            entries = list(current if current is not None else whole)  # type: ignore[arg-type]
+            entries[int(idx[:-1])] = float(x)
+            out[field] = entries
+        elif isinstance(whole, tuple):
+            out[name] = [float(x)] * len(whole)
         else:
-            values[kind][field] = (float(x),) * len(old) if isinstance(old, tuple) else float(x)
-    seg3 = replace(base.segments[2], **values["seg"])
-    derived = default_params(geometry, seg3)
-    return replace(base, segments=derived.segments, structure=replace(base.structure, **values["structure"]))
+            out[name] = float(x)
+    return out
+
+
+def from_vector(v: NDArray[np.float64], base: TwinParams, fit: tuple[str, ...] = FITTED) -> TwinParams:
+    """``base`` with the values of ``v`` (segments 1, 2 derived from segment 3)."""
+    return apply_values(values(v, base, fit), base)
 
 
 def table1_seg3(params: TwinParams, config: ModelConfig = ModelConfig()) -> NDArray[np.float64]:
@@ -159,8 +162,13 @@ def calibrate(
             print(f"  evaluation {count[0]}: max |residual| {np.abs(r).max():.2f} mm", flush=True)
         return r
 
+    def near_max(s: NDArray[np.float64]) -> NDArray[np.float64]:
+        r = residual(s)
+        return np.sign(r) * np.abs(r) ** 4 / 4.0  # its sum of squares is sum(r^8) / 16 (module docstring)
+
     x0 = np.clip((to_vector(start, fit) - lb) / (ub - lb), 1e-6, 1 - 1e-6)
-    res = least_squares(residual, x0, bounds=(0.0, 1.0), diff_step=1e-3, max_nfev=max_nfev, x_scale="jac")
+    res = least_squares(near_max, x0, bounds=(0.0, 1.0), diff_step=1e-3, max_nfev=max_nfev, x_scale="jac")
+    res.fun = residual(res.x)
     value = lb + res.x * (ub - lb)
     params = from_vector(value, start, fit)
     # The optimizer's Jacobian zeroes parameters at a bound: the identifiability comes from a fresh
@@ -183,29 +191,23 @@ def calibrate(
         "fitted": {n: {"value": float(v), "unit": PARAMETERS[n][0], "bounds": [PARAMETERS[n][1], PARAMETERS[n][2]], "at_bound": bool(min(x, 1 - x) < 1e-3)}
                    for n, v, x in zip(fit, value, res.x)},
         "fixed": {"k_stop_cubic_N_m3": start.segments[2].k_stop_cubic, "stop_min_m": start.segments[2].stop_min,
-                  "torsion_ratio": start.segments[2].torsion_ratio},
+                  "torsion_ratio": start.segments[2].torsion_ratio, "section": asdict(start.section)},
         "identifiability": identifiability(jac, fit),
     }
     return params, report
 
 
-def seg3_literal(params: TwinParams) -> str:
-    """Segment 3 and the fitted structure fields as the literals of twin_params.py."""
-    seg = params.segments[2]
-    r, w, m = seg.rest_length, seg.wall_stiffness, seg.stop_max
-    return (
-        "SEG3 = SegmentParams(\n"
-        f"    rest_length=({r[0]:.5f}, {r[1]:.5f}, {r[2]:.5f}),\n"
-        f"    wall_stiffness=({w[0]:.1f}, {w[1]:.1f}, {w[2]:.1f}),\n"
-        f"    area=({seg.area[0]:.5e}, {seg.area[1]:.5e}, {seg.area[2]:.5e}),\n"
-        f"    stop_max=({m[0]:.5f}, {m[1]:.5f}, {m[2]:.5f}),\n"
-        f"    frame_axial={seg.frame_axial:.1f},\n"
-        f"    stop_min={seg.stop_min:.5f},\n"
-        f"    k_stop_cubic={seg.k_stop_cubic:.4g},\n"
-        f"    mass={seg.mass},\n)\n"
-        f"StructureParams.cable_standoff = {params.structure.cable_standoff:.5f}, "
-        f"cable_spacing = {params.structure.cable_spacing:.5f}"
-    )
+def parameter_file(params: TwinParams, report: dict, fit: tuple[str, ...] = FITTED) -> dict:
+    """The parameter file (bha.twin.param_file) of a Table I fit."""
+    import bha
+
+    return {
+        "format": param_file.FORMAT,
+        "fitted_to": {"target": "Table I 'before', segment 3 ([paper] II-C): five rows of three lengths", "command": COMMAND,
+                      "package_version": bha.__version__},
+        "parameters": values(to_vector(params, fit), params, fit),
+        "report": report,
+    }
 
 
 def main() -> None:
@@ -213,17 +215,15 @@ def main() -> None:
     parser.add_argument("--max-nfev", type=int, default=40, help="maximum residual evaluations (~1 s each)")
     parser.add_argument("--fit", nargs="+", default=list(FITTED), choices=sorted(PARAMETERS), metavar="NAME",
                         help=f"parameters to fit (choose from {', '.join(PARAMETERS)})")
-    parser.add_argument("--out", type=Path, default=models.path("calibration.json"), help="report file (json)")
+    parser.add_argument("--out", type=Path, default=param_file.packaged_path(), help="parameter file to write (json)")
     args = parser.parse_args()
     params, report = calibrate(args.max_nfev, fit=tuple(args.fit), verbose=True)
-    report["seg3"] = seg3_literal(params)
-    atomic_write_json(args.out, report)
+    atomic_write_json(args.out, parameter_file(params, report, tuple(args.fit)))
     ident = report["identifiability"]
     print(f"calibration: {report['evaluations']} evaluations, {report['wall_s']} s, max |residual| {report['max_abs_residual_mm']:.2f} mm")
     print(f"identifiability: {ident['parameters']} parameters, {ident['data']} data, condition number {ident['condition_number']:.1f}")
     for c in ident["strongest_correlations"]:
         print(f"  corr({c['a']}, {c['b']}) = {c['corr']:+.3f}")
-    print(report["seg3"])
     print(f"wrote {args.out}")
 
 

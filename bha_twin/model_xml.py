@@ -25,7 +25,7 @@ _XML_COMMENTS = {
     "<option": "20 ms step, implicitfast: rests under constant pressure, dynamics within 0.4 mm of a 5 ms step (models/README.md)",
     '<default class="bellow">': "chambers: ctrl = chamber gauge pressure [bar] from the plant's valve/chamber model (bha.twin.pneumatics)",
     '<default class="seg1_bellow">': "progressive end stops (cubic, no kink), fold damping; seg 1-2 derived from seg 3 [calib]",
-    '<default class="seg3_bellow">': "seg 3: Table I fit, python -m bha.twin.calibrate (models/calibration.json); supply 1.2 bar [paper II-C]",
+    '<default class="seg3_bellow">': "seg 3: Table I fit, python -m bha.twin.calibrate (models/twin_params.json); supply 1.2 bar [paper II-C]",
     '<default class="pot">': "Bowden-cable potentiometers base -> top of segment k, outside the bellows [paper II-A]",
     '<body name="base"': "lines of force taper 3 deg [festo]; cables at the CC radii 0.100/0.093/0.079 m mid-segment; 1.8 kg [paper II]",
     '<body name="wrist"': "wrist + gripper: the tip load; palm site at effector_offset along the axis [paper II-A, Fig. 3]",

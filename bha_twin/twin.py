@@ -39,9 +39,10 @@ from numpy.typing import ArrayLike, NDArray
 from bha.twin._checks import as_array
 from bha.twin.geometry import BELLOWS_PER_SEGMENT, N_BELLOWS, N_SEGMENTS, BHAGeometry
 from bha.twin.length_controller import ControllerParams, ControllerState, LengthController
+from bha.twin.param_meta import param
 from bha.twin.model_builder import build_spec
 from bha.twin.potentiometers import BELLOW_NAMES, DIFFERENCE, Potentiometers
-from bha.twin.segment_layout import layout, line_of_force_length
+from bha.twin.segment_layout import layout, line_length
 from bha.twin.pneumatics import ChamberState, Pneumatics
 from bha.twin.twin_params import PA_PER_BAR, ModelConfig
 from bha.learning.plant import Observation
@@ -74,10 +75,9 @@ class TwinState:
 class NoiseParams:
     """Sensor noise (Gaussian std); 0 disables."""
 
-    # Per cable potentiometer [m]; "ca. 1-mm amplitude" [paper] II-B read as +-2 sigma.
-    length_noise: float = 0.5e-3
-    # Motion-tracking marker per axis [m]; VICON sub-millimetre [paper] II-A ref. [28]. [assume]
-    marker_noise: float = 0.2e-3
+    length_noise: float = param(0.5e-3, "m", "paper", "per cable potentiometer: II-B 'ca. 1-mm amplitude' read as +-2 sigma")
+    marker_noise: float = param(0.2e-3, "m", "assume", "motion-tracking marker per axis: VICON, sub-millimetre ([paper] II-A, "
+                                "ref. [28]); 0.1-0.5 mm", 0.1e-3, 0.5e-3)
 
 
 @functools.lru_cache(maxsize=64)  # calibrations and growth build hundreds of variants: bounded
@@ -177,7 +177,7 @@ class TwinPlant:
         self._palm_adr = m.sensor("palm_pos").adr[0]
         self.pots = Potentiometers(m)
         # the bellow tendons measure from the line of force at q = 0: add it back for the chambers' volumes
-        self._line_zero = np.repeat([line_of_force_length(layout(config, geometry, s)) for s in range(N_SEGMENTS)], BELLOWS_PER_SEGMENT)
+        self._line_zero = np.repeat([line_length(layout(config, geometry, s)) for s in range(N_SEGMENTS)], BELLOWS_PER_SEGMENT)
         area = np.array([m.actuator(n).gainprm[0] for n in BELLOW_NAMES]) / PA_PER_BAR
         self.pneumatics = Pneumatics(config.params.pneumatics, area, geometry.pressure_max_per_bellow, config.has("pneumatics"))
         self._key = m.key("home").id
@@ -202,6 +202,17 @@ class TwinPlant:
         self._chambers = self.pneumatics.state(d.ctrl, self.bellow_lengths)
         self.controller.reset(d.ctrl, self._measure_lengths())
         self._q_star = self.q_home.copy()
+        return self._observe()
+
+    def relax(self) -> Observation:
+        """Vented and relaxed for long (the ``relaxed`` keyframe: zero pressure, every viscoelastic branch
+        unloaded, as before a Table I measurement), time 0, observe."""
+        m, d = self.model, self.data
+        mujoco.mj_resetDataKeyframe(m, d, m.key("relaxed").id)
+        mujoco.mj_forward(m, d)
+        self._chambers = self.pneumatics.state(d.ctrl, self.bellow_lengths)
+        self.controller.reset(d.ctrl, self._measure_lengths())
+        self._q_star = self._measure_lengths()
         return self._observe()
 
     def step(self, q_star: ArrayLike) -> Observation:
@@ -342,7 +353,7 @@ class TwinPlant:
     @property
     def pressure_commands(self) -> NDArray[np.float64]:
         """Chamber pressure set-points of the last tick (9,) [bar] (the controller's output)."""
-        return np.clip(self.controller.state.integral + self.controller.kp * self.controller.state.last_e, self.controller.p_min, self.controller.p_max)
+        return self.controller.setpoint()
 
     @property
     def effector(self) -> NDArray[np.float64]:

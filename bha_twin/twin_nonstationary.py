@@ -67,7 +67,7 @@ class ShrinkParams:
     # Narrowing (of the full range, about its centre) at which the stop shifts are calibrated [1];
     # 30 % as in [paper] V-B. Smaller narrowings use the calibrated shifts x (1 - scale) / fraction.
     calib_fraction: float = 0.30
-    # Secant iterations of the calibration (each one Table I measurement of one segment, ~0.3 s) [1].
+    # Secant steps of the calibration (each one Table I measurement of one segment) [1].
     iterations: int = 3
     # Hold time of the calibration's Table I protocol [s], [paper] II-C (20 s).
     hold_s: float = 20.0
@@ -174,14 +174,15 @@ def calibrate_shrink(config: ModelConfig, geometry: BHAGeometry, bellow: int, pa
         return _SHRINK_CACHE[key]
     seg, i = divmod(bellow, BELLOWS_PER_SEGMENT)
     base_model = TwinPlant(seed=0, noise=NoiseParams(0.0, 0.0), config=config, geometry=geometry).model
-    tid = base_model.tendon(BELLOW_NAMES[bellow]).id
+    tid = base_model.tendon(f"{BELLOW_NAMES[bellow]}_wall").id  # the chamber's wall line carries its end stops
     base_ls = base_model.tendon_lengthspring.copy()
     l0 = _segment_lengths(config, geometry, seg, None, params.hold_s)[:, i]
     lo, hi = float(l0.min()), float(l0.max())
     c = 0.5 * (lo + hi)
     want_lo, want_hi = params.calib_fraction * (c - lo), params.calib_fraction * (hi - c)  # needed moves [m]
-    shift = np.array([want_lo / 0.75, want_hi / 0.9])  # first guess from the measured stop sensitivities
-    for _ in range(params.iterations):
+    want = np.array([want_lo, want_hi])
+
+    def narrowing(shift: NDArray) -> NDArray:
         ls = base_ls.copy()
         ls[tid, 0] += shift[0]
         ls[tid, 1] -= shift[1]
@@ -189,8 +190,18 @@ def calibrate_shrink(config: ModelConfig, geometry: BHAGeometry, bellow: int, pa
         got = np.array([l1.min() - lo, hi - l1.max()])
         if np.any(got <= 0):
             raise RuntimeError(f"calibrate_shrink: stop shifts {shift} did not narrow bellow {bellow} ({got})")
-        shift = shift * np.array([want_lo, want_hi]) / got
-    result = (float(shift[0]), float(shift[1]))
+        return got
+
+    # The response has a dead zone (a stop acts only once it is moved past where the fold sits), so the
+    # first step is a secant through the origin and the later ones use the last two measurements.
+    s0 = np.array([want_lo / 0.75, want_hi / 0.9])  # first guess from the measured stop sensitivities
+    g0 = narrowing(s0)
+    s1 = s0 * want / g0
+    for _ in range(params.iterations - 1):
+        g1 = narrowing(s1)
+        slope = np.where(np.abs(g1 - g0) > 1e-9, (g1 - g0) / np.where(s1 != s0, s1 - s0, 1.0), g1 / s1)
+        s0, g0, s1 = s1, g1, np.maximum(s1 + (want - g1) / slope, 0.5 * s1)
+    result = (float(s1[0]), float(s1[1]))
     _SHRINK_CACHE[key] = result
     return result
 
@@ -235,7 +246,7 @@ class NonstationaryTwin:
     def _remember_base(self) -> None:
         m = self.plant.model
         self._base_ls = m.tendon_lengthspring.copy()
-        self._tid = np.array([m.tendon(n).id for n in BELLOW_NAMES])
+        self._tid = np.array([m.tendon(f"{n}_wall").id for n in BELLOW_NAMES])  # the end stops
         # the walls of each bellow, link by link: their spring lengths carry its rest length (model_builder)
         n = self.plant.config.n_discs
         self._walls = np.array([[m.tendon(f"{b}_wall{j + 1}").id for j in range(n)] for b in BELLOW_NAMES])  # (9, n)

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from bha.twin.geometry import BELLOWS_PER_SEGMENT, N_SEGMENTS, BHAGeometry
 from bha.io import atomic_write_json
 from bha.twin.ranges import COMBINATIONS, TABLE1_BEFORE, ranges_path
-from bha.twin.twin import NoiseParams, TwinPlant, TwinState
+from bha.twin.twin import NoiseParams, TwinPlant, TwinState, compiled_model
 
 COMMAND = "python -m bha.twin.twin_ranges"
 # The paper's Table I "before" rows of segment 3 are used only to *compare* with (and calibrate
@@ -29,8 +29,13 @@ PAPER_TABLE1_SEG3 = TABLE1_BEFORE
 
 
 def relaxed_state(plant: TwinPlant, relax_s: float = 30.0) -> TwinState:
-    """Bring ``plant`` to the relaxed state (all pressures 0 for ``relax_s``) and return its snapshot."""
-    plant.reset()
+    """Bring ``plant`` to the relaxed state (vented long: its ``relaxed`` keyframe, then all pressures 0 for
+    ``relax_s`` while the folds settle) and return its snapshot. A plant whose end stops were moved at run
+    time (bha.twin.twin_nonstationary) starts from home instead: the keyframe may lie inside its stops."""
+    if np.array_equal(plant.model.tendon_lengthspring, compiled_model(plant.config, plant.geometry).tendon_lengthspring):
+        plant.relax()
+    else:
+        plant.reset()
     plant.hold_pressure(np.zeros(9), relax_s)
     return plant.get_state()
 

@@ -328,7 +328,7 @@ def render_feedback(config: RenderConfig, out: Path, plant: Any | None = None, o
 
 def render_posture(config: RenderConfig, out: Path, plant: Any | None = None, on_frame: Callable[[], None] | None = None) -> dict[str, Any]:
     """Video of reachable random postures being settled; red = where the effector ends after ``settle_s``."""
-    from bha.experiments.twin_validation import reachable_postures
+    from bha.experiments.twin_physics import reachable_postures
 
     t0 = time.perf_counter()
     plant = plant or _twin(config.seed)

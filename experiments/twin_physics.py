@@ -43,13 +43,23 @@ def random_pressures(rng: np.random.Generator, k: int, geometry: BHAGeometry = B
     return rng.uniform(lo, hi, (k, 9)) * geometry.pressure_max_per_bellow
 
 
-def equilibria(pressures: NDArray[np.float64], config: ModelConfig = ModelConfig(), hold_s: float = 20.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def equilibria(pressures: NDArray[np.float64], config: ModelConfig = ModelConfig(), hold_s: float = 20.0,
+               from_home: bool = False) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Open-loop equilibria of many pressure vectors (k, 9) [bar], each held ``hold_s`` from the relaxed
-    state (0 bar for 30 s), in parallel; noise-free readings (k, 9) [m] and palm positions (k, 3) [m]."""
+    state (0 bar for 30 s; or from home), in parallel; noise-free readings (k, 9) [m] and palms (k, 3) [m]."""
     plant = quiet_plant(config)
-    relaxed_state(plant)
+    if not from_home:
+        relaxed_state(plant)
     lengths, palm, _ = plant.hold_many(np.asarray(pressures, dtype=np.float64), hold_s)
     return lengths, palm
+
+
+def reachable_postures(rng: np.random.Generator, k: int, config: ModelConfig = ModelConfig()) -> NDArray[np.float64]:
+    """(k, 9) postures [m] the twin reaches from home, where the closed-loop protocols start: equilibria of
+    random pressures inside the ranges, reached from home (whose keyframe has stood there long: its walls'
+    memory would keep a posture found from the relaxed state out of reach for minutes)."""
+    lengths, _ = equilibria(random_pressures(rng, k, lo=0.1, hi=0.9), config, from_home=True)
+    return lengths
 
 
 # ------------------------------------------------------------------------------------------------------
@@ -69,23 +79,69 @@ def rest_p2p(pressures: NDArray[np.float64], config: ModelConfig = ModelConfig()
     return p2p, traces
 
 
-def validate_rest(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
-    """Constant pressures, open loop, no sensor noise: the palm's peak-to-peak in a late window."""
+def closed_loop_rest(pressures: NDArray[np.float64], seed: int, settle_s: float, window_s: float,
+                     config: ModelConfig = ModelConfig()) -> tuple[list[float], list[float], list[NDArray[np.float64]]]:
+    """The robot at rest as it is used: from home, each pressure vector (k, 9) [bar] is held open loop for
+    20 s, and the length controller then holds the lengths it reached (a posture reachable from this
+    history) with the default sensor noise. After ``settle_s``, per posture: the noise-free palm's largest
+    per-axis peak-to-peak [mm] and the pressure set-points' largest peak-to-peak [mbar] over ``window_s``;
+    and the palm traces."""
+    plant = TwinPlant(seed=seed, config=config)
+    period = plant.sample_period
+    p2p, jitter, traces = [], [], []
+    for p in pressures:
+        plant.reset()
+        q = plant.hold_pressure(p, 20.0).extra["q_true"]
+        plant.settle(q, settle_s)
+        rec = [(plant.step(q).extra["x_true"], plant.pressure_commands) for _ in range(int(round(window_s / period)))]
+        xs = np.array([x for x, _ in rec])
+        p2p.append(float(np.ptp(xs, axis=0).max() * 1e3))
+        jitter.append(float(np.ptp(np.array([u for _, u in rec]), axis=0).max() * 1e3))
+        traces.append(xs)
+    return p2p, jitter, traces
+
+
+def validate_rest(quick: bool = False, seed: int = 0, out: Path | None = None, noise: bool = False) -> dict:
+    """The palm at rest, with the long-memory creep off, so that what moves the palm is what is tested; the
+    same protocol with creep on is reported apart as ``creep_drift_mm``. Without ``noise``: the numerical
+    rest, constant pressures open loop (the integrator must come to rest). With ``noise``: the closed loop
+    holding postures with the default sensor noise for 60 s (the latched valves must not let the noise
+    move the palm; with creep on, the controller's corrections of the creep move it too)."""
     rng = np.random.default_rng(seed)
     k = 1 if quick else 5
-    window = (30.0, 60.0) if quick else (30.0, 120.0)
     config = ModelConfig()
-    pressures = random_pressures(rng, k, lo=0.1, hi=0.9)
-    p2p, traces = rest_p2p(pressures, config, window)
-    result = {
-        "palm_p2p_mm": max(p2p),
-        "per_posture_p2p_mm": [round(v, 6) for v in p2p],
-        "window_s": list(window),
-        "postures": k,
-        "timestep_s": config.timestep,
-        "protocol": "open loop, constant pressure set-points uniform in [0.1, 0.9] p_max, no sensor noise; "
-        "max over postures of the largest per-axis peak-to-peak of the palm, sampled at 5 Hz",
-    }
+    if noise:
+        window = (60.0, 120.0)
+        pressures = random_pressures(rng, k, lo=0.1, hi=0.9)
+        p2p, jitter, traces = closed_loop_rest(pressures, seed, window[0], 60.0, config.without("creep"))
+        creep_settle = 120.0 if quick else 600.0
+        creep, _, _ = closed_loop_rest(pressures, seed, creep_settle, 60.0, config)
+        result = {
+            "palm_p2p_mm": max(p2p),
+            "per_posture_p2p_mm": [round(v, 6) for v in p2p],
+            "setpoint_p2p_mbar": max(jitter),
+            "per_posture_setpoint_p2p_mbar": [round(v, 3) for v in jitter],
+            "creep_drift_mm": max(creep),
+            "per_posture_creep_drift_mm": [round(v, 6) for v in creep],
+            "protocol": "from home, pressures uniform in [0.1, 0.9] p_max held 20 s open loop; the closed loop then holds "
+            "the lengths reached with the default sensor noise, creep off; 60 s to settle, then the largest per-axis "
+            "peak-to-peak of the noise-free palm over 60 s (5 Hz). creep_drift_mm: creep on, 600 s to settle "
+            "(quick: 120 s)",
+        }
+    else:
+        window = (30.0, 60.0) if quick else (30.0, 120.0)
+        pressures = random_pressures(rng, k, lo=0.1, hi=0.9)
+        p2p, traces = rest_p2p(pressures, config.without("creep"), window)
+        creep, _ = rest_p2p(pressures, config, window)
+        result = {
+            "palm_p2p_mm": max(p2p),
+            "per_posture_p2p_mm": [round(v, 6) for v in p2p],
+            "creep_drift_mm": max(creep),
+            "protocol": "open loop, constant pressure set-points uniform in [0.1, 0.9] p_max, no sensor noise, creep off "
+            "(creep_drift_mm: the same with creep on); max over postures of the largest per-axis peak-to-peak of "
+            "the palm, sampled at 5 Hz",
+        }
+    result.update({"window_s": list(window), "postures": k, "noise": noise, "timestep_s": config.timestep})
     if out is not None:
         import matplotlib.pyplot as plt
 
@@ -93,10 +149,10 @@ def validate_rest(quick: bool = False, seed: int = 0, out: Path | None = None) -
         t = window[0] + 0.2 * np.arange(len(traces[0]))
         for xs in traces:
             ax.plot(t, (xs - xs[-1]) * 1e3)
-        ax.set_xlabel("time after the pressure change [s]")
+        ax.set_xlabel("time after the change [s]")
         ax.set_ylabel("palm - final [mm]")
-        ax.set_title(f"rest: palm peak-to-peak {max(p2p):.2g} mm")
-        result["plot"] = save_figure(fig, out, "twin_rest.png")
+        ax.set_title(f"rest{' (closed loop, sensor noise)' if noise else ''}: palm peak-to-peak {max(p2p):.2g} mm")
+        result["plot"] = save_figure(fig, out, f"twin_rest{'_noise' if noise else ''}.png")
     return result
 
 
@@ -147,7 +203,7 @@ def approach(config: ModelConfig = ModelConfig(), k: int = 5, seed: int = 0, off
     plant = quiet_plant(config)
     # targets: equilibria of mid-range pressures, so that +-20 mm on one bellow stays inside its range
     p = random_pressures(rng, k, plant.geometry, 0.3, 0.6)
-    targets, _ = equilibria(p, config)
+    targets, _ = equilibria(p, config, from_home=True)
     diff = np.empty(k)
     for j, q in enumerate(targets):
         ends = []
@@ -264,6 +320,21 @@ def cc_deviation_at(targets: NDArray[np.float64], config: ModelConfig, hold_s: f
     return np.linalg.norm(x - forward(q), axis=-1)
 
 
+def uncertainty_band(output: str) -> dict:
+    """``band_m``: [p05, p95] of ``output`` over the assumed parameters' ranges, from the shipped
+    models/uncertainty.json (``bha validate uncertainty --plant twin --out models``; its reduced protocol,
+    whose nominal is ``band_nominal_m``); empty when the file is absent."""
+    import json
+
+    from bha import models
+
+    path = models.path("uncertainty.json")
+    if not path.is_file():
+        return {}
+    o = json.loads(path.read_text())["outputs"][output]
+    return {"band_m": [o["p05"], o["p95"]], "band_nominal_m": o["nominal"], "band_source": "models/uncertainty.json"}
+
+
 def validate_dyn_vs_kin(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
     """Twin vs CC model at equilibrium: overall, gravity off, and each mechanism's share (switched off)."""
     rng = np.random.default_rng(seed)
@@ -291,6 +362,7 @@ def validate_dyn_vs_kin(quick: bool = False, seed: int = 0, out: Path | None = N
         "share_m": {m: float(at_q.mean()) - v["mean_m"] for m, v in contributions.items()},
         "with_measurement_noise_mean_m": float(np.linalg.norm(x_noisy - forward(q_noisy), axis=-1).mean()),
         "paper_cc_vs_robot_m": 0.01,
+        **uncertainty_band("dyn_vs_kin_mean_m"),
         "per_posture": {
             "error_m": err.round(6).tolist(),
             "bending_rad": theta.sum(axis=1).round(5).tolist(),
@@ -326,3 +398,29 @@ PHYSICS: dict[str, Callable[..., dict]] = {
     "pneumatics": validate_pneumatics,
     "dyn-vs-kin": validate_dyn_vs_kin,
 }
+
+
+def settle_times(plant: TwinPlant, targets: np.ndarray, horizon: float = 40.0) -> tuple[list[float], list[np.ndarray]]:
+    """Steps of ``plant`` (closed loop, from where it is) to each of ``targets`` (n, 9) in turn: per step, the
+    time [s] until the noise-free palm stays within 1 mm of where it ends (its mean over the last 2 s of
+    the ``horizon``), and the palm traces."""
+    period = plant.sample_period
+    times, traces = [], []
+    for q_star in targets:
+        tr = np.array([plant.step(q_star).extra["x_true"] for _ in range(int(round(horizon / period)))])
+        final = tr[-int(round(2.0 / period)) :].mean(axis=0)
+        outside = np.nonzero(np.linalg.norm(tr - final, axis=1) > 1e-3)[0]
+        times.append(0.0 if len(outside) == 0 else float((outside[-1] + 1) * period))
+        traces.append(tr)
+    return times, traces
+
+
+def repeatability(plant: TwinPlant, postures: np.ndarray, rounds: int, rng: np.random.Generator) -> tuple[float, np.ndarray]:
+    """The paper's D protocol on ``plant``: ``rounds`` random permutations of the P ``postures`` (P, 9), 20 s
+    each; D = mean |x - mean_p| [m] and the palms (R, P, 3) (the measured effector, with its noise)."""
+    P = len(postures)
+    xs = np.zeros((rounds, P, 3))
+    for r in range(rounds):
+        for p in rng.permutation(P):
+            xs[r, p] = plant.settle(postures[p], 20.0).x
+    return float(np.linalg.norm(xs - xs.mean(axis=0), axis=-1).mean()), xs

@@ -6,6 +6,8 @@ a png plot is written there (matplotlib, Agg backend). The CLI calls these as
 hysteresis, pneumatics, dyn-vs-kin) are in bha.experiments.twin_physics.
 
   table1         Table I protocol on all three segments, segment 3 compared with the paper (II-C)
+  table1-after   Table I "after" predicted by the paper's 5-hour babbling run (not fitted to it)
+  uncertainty    the answers' bands and sensitivity indices over the assumed parameters' ranges
   settling       step responses: time until the palm is within 1 mm of its final position (II-A/B)
   repeatability  the paper's D protocol: P random postures, R permutations, 20 s each (II-B)
   fig3           effector spread for commanded lengths ~ N(0.225 m, 5 mm) (II-B, Fig. 3)
@@ -21,10 +23,9 @@ import numpy as np
 from bha.twin.calibration import Fig3Protocol, fig3_postures
 from bha.twin.kinematics import forward
 from bha.twin.twin import TwinPlant
-from bha.twin.twin_params import ModelConfig
 from bha.twin.twin_ranges import COMBOS, PAPER_TABLE1_SEG3, measure_table1
 from bha.experiments.engine.results import save_figure
-from bha.experiments.twin_physics import PHYSICS, equilibria, quiet_plant, random_pressures
+from bha.experiments.twin_physics import PHYSICS, quiet_plant, reachable_postures, repeatability, settle_times
 
 PAPER = {
     "D_m": 0.0047,  # [paper] II-B
@@ -32,12 +33,6 @@ PAPER = {
     "cc_vs_robot_m": 0.01,  # [paper] V-A
     "settle_max_s": 20.0,  # [paper] II-A
 }
-
-
-def reachable_postures(rng: np.random.Generator, k: int, config: ModelConfig = ModelConfig()) -> np.ndarray:
-    """(k, 9) postures [m] the twin can reach: equilibria of random pressures (interior of the ranges)."""
-    lengths, _ = equilibria(random_pressures(rng, k, lo=0.1, hi=0.9), config)
-    return lengths
 
 
 # ------------------------------------------------------------------------------------------------------
@@ -93,18 +88,11 @@ def validate_settling(quick: bool = False, seed: int = 0, out: Path | None = Non
     palm stays within 1 mm of where it ends (its mean over the last 2 s of a 40 s hold)."""
     rng = np.random.default_rng(seed)
     n = 3 if quick else 10
-    horizon = 40.0
     targets = reachable_postures(rng, n)
     plant = TwinPlant(seed=seed)
     plant.reset()
     period = plant.sample_period
-    times, traces = [], []
-    for q_star in targets:
-        tr = np.array([plant.step(q_star).extra["x_true"] for _ in range(int(round(horizon / period)))])
-        final = tr[-int(round(2.0 / period)) :].mean(axis=0)
-        outside = np.nonzero(np.linalg.norm(tr - final, axis=1) > 1e-3)[0]
-        times.append(0.0 if len(outside) == 0 else float((outside[-1] + 1) * period))
-        traces.append(tr)
+    times, traces = settle_times(plant, targets)
     result = {
         "settle_time_s": times,
         "median_s": float(np.median(times)),
@@ -137,13 +125,8 @@ def validate_repeatability(quick: bool = False, seed: int = 0, out: Path | None 
     postures = reachable_postures(rng, P)
     plant = TwinPlant(seed=seed)
     plant.reset()
-    xs = np.zeros((R, P, 3))
-    for r in range(R):
-        for p in rng.permutation(P):
-            xs[r, p] = plant.settle(postures[p], 20.0).x
-    mean = xs.mean(axis=0)
-    dist = np.linalg.norm(xs - mean, axis=-1)
-    D = float(dist.mean())
+    D, xs = repeatability(plant, postures, R, rng)
+    dist = np.linalg.norm(xs - xs.mean(axis=0), axis=-1)
     result = {
         "D_m": D,
         "paper_D_m": PAPER["D_m"],
@@ -197,7 +180,29 @@ def validate_fig3(quick: bool = False, seed: int = 0, out: Path | None = None) -
     return result
 
 
+def validate_table1_after(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
+    """Table I "after" predicted by 90 000 samples of babbling (bha.experiments.table1_after)."""
+    from bha.experiments.table1_after import Table1AfterConfig, plot_table1_after, table1_after
+
+    result = table1_after((Table1AfterConfig.quick if quick else Table1AfterConfig.paper)(seed=seed))
+    if out is not None:
+        result["plot"] = plot_table1_after(result, out)
+    return result
+
+
+def validate_uncertainty(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
+    """Global sensitivity of the answers to the assumed parameters (bha.experiments.uncertainty)."""
+    from bha.experiments.uncertainty import UncertaintyConfig, plot_indices, uncertainty
+
+    result = uncertainty((UncertaintyConfig.quick if quick else UncertaintyConfig.paper)(seed=seed))
+    if out is not None:
+        result["plot"] = plot_indices(result, out)
+    return result
+
+
 VALIDATIONS: dict[str, Callable[..., dict]] = {
+    "uncertainty": validate_uncertainty,
+    "table1-after": validate_table1_after,
     "table1": validate_table1,
     "settling": validate_settling,
     "repeatability": validate_repeatability,

@@ -77,8 +77,9 @@ def test_element_is_rate_independent() -> None:
 @pytest.mark.parametrize("hysteresis", [True, False])
 def test_twin_from_above_ends_longer(hysteresis: bool) -> None:
     """Open loop: the same pressures reached from above leave the bellows longer than from below
-    (the physical sign of fold friction); without the folds' hysteresis the difference vanishes."""
-    cfg = ModelConfig() if hysteresis else ModelConfig().without("hysteresis")
+    (the physical sign of fold friction); without the folds' hysteresis and the walls' creep (the other
+    memory: a bellow just held long stays longer a while) the difference vanishes."""
+    cfg = ModelConfig() if hysteresis else ModelConfig().without("hysteresis", "creep")
     p = TwinPlant(seed=0, noise=NoiseParams(0.0, 0.0), config=cfg)
     pmax = p.geometry.pressure_max_per_bellow
     p.hold_pressure(np.zeros(9), 20.0)

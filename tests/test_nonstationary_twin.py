@@ -12,7 +12,7 @@ from bha.twin.twin_ranges import measure_segment
 from bha.learning.plant import Plant
 from promises import assert_same_bits  # same machine, same bits (tests/promises.py)
 
-FAST_SHRINK = ShrinkParams(iterations=1)
+FAST_SHRINK = ShrinkParams(iterations=2)
 
 
 def quiet(seed: int = 0) -> TwinPlant:
@@ -50,7 +50,7 @@ def test_shrinking_moves_the_end_stops(shrink_twin: NonstationaryTwin, scale: fl
     if scale < 1:
         assert hi < hi0 - 0.004 and lo > lo0 + 0.003  # both ends narrow, about the centre
         assert 0.5 * (lo + hi) == pytest.approx(0.5 * (lo0 + hi0), abs=0.004)
-        tid = shrink_twin.model.tendon("seg2_b1").id
+        tid = shrink_twin.model.tendon("seg2_b1_wall").id
         assert shrink_twin.model.tendon_lengthspring[tid, 1] < shrink_twin._base_ls[tid, 1]
     shrink_twin.set_condition(IDENTITY)
 
@@ -110,7 +110,7 @@ def test_viscoelastic_creep_is_seeded_switchable_and_moves_the_stops() -> None:
         off.step(q)
     np.testing.assert_array_equal(off.permanent_set, np.zeros(9))
     assert np.all(on.permanent_set > 0) and np.all(on.permanent_set <= CreepParams().set_max)
-    tid = on.model.tendon("seg3_b2").id
+    tid = on.model.tendon("seg3_b2_wall").id
     assert on.model.tendon_lengthspring[tid, 1] > off.model.tendon_lengthspring[tid, 1]  # the extension stop
     wall = on.model.tendon("seg3_b2_wall1").id
     assert on.model.tendon_lengthspring[wall, 0] > off.model.tendon_lengthspring[wall, 0]  # and the rest length

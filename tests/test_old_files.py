@@ -19,6 +19,7 @@ from bha.learning.llm import LocalLinearMap
 from bha.learning.workspace import GridSpec, psi, target_grid
 
 OLD = Path(__file__).parent / "data" / "run_v0_1"
+RANGES_V2 = Path(__file__).parent / "data" / "ranges_v2.json"  # models/ranges.json of the twin v2
 
 
 @pytest.mark.parametrize("path", [models.path("baseline_cc.npz"), models.path("baseline_twin.npz"), OLD / "finished" / "trial_0_seed0.npz"])
@@ -34,9 +35,12 @@ def test_an_old_learner_evaluates_to_the_number_its_run_recorded():
     """Cross-machine promise (tests/promises.py): the noise-free CC plant settles the same commands, so the
     0.1.0 learner's evaluation equals the run's last recorded one within round-off."""
     from bha.experiments.evaluate import evaluate_learner
+    from bha.twin import ranges
 
     folder = OLD / "finished"
-    res = evaluate_learner(folder / "trial_0_seed0.npz", "cc")
+    with pytest.MonkeyPatch.context() as mp:  # the CC plant's Q as the run had it (the twin v2's Table I)
+        mp.setattr(ranges, "ranges_path", lambda: RANGES_V2)
+        res = evaluate_learner(folder / "trial_0_seed0.npz", "cc")
     recorded = json.loads((folder / "results.json").read_text())["trials"][0]["mean_m"][-1]
     assert res["mean_m"] == pytest.approx(recorded, rel=1e-9)
 

@@ -90,7 +90,7 @@ def test_cameras_frame_the_whole_trunk_in_every_posture() -> None:
         plant.hold_pressure(p, 20.0)
         data.qpos[:] = plant.data.qpos
         mujoco.mj_forward(scene, data)
-        tips = [data.geom_xpos[scene.geom(f"finger{k}").id] for k in (1, 2, 3)]
+        tips = [data.geom_xpos[scene.geom(f"fin{k}").id] for k in (1, 2, 3)]
         points = np.vstack([data.xpos[1 : scene.nbody - 2], data.site("palm").xpos, *tips])  # all but the 2 markers
         for cam in ("side", "top"):
             assert in_view(scene, data, cam, points, margin=0.05).all(), (cam, p)

@@ -4,7 +4,9 @@ tests/data/runner_reference.json was measured at commit 83a5326, before the runn
 same calls as below under their old names (``bha.experiments.babble.run_trial``,
 ``bha.experiments.nonstationary.run_trial``): a two-trial CC babble run with checkpoints, extra evaluation
 points, held-out sets and two feedback gains; a short twin babble trial; Figs. 10a, 10b and 11 on the
-CC plant (fig11 with the condition applied every 3 samples) and a short fig11 on the twin.
+CC plant (fig11 with the condition applied every 3 samples) and a short fig11 on the twin. The CC runs
+use the range data they were recorded with (tests/data/ranges_v2.json); the two twin entries depend on
+the twin's model and were re-recorded with the twin v3 (models/CHANGELOG.md 0.3.0), by the same calls.
 
 The reference was recorded on an Intel Xeon, so these tests check the cross-machine promise
 (tests/promises.py): the same structure, counts and seeds exactly, every float within round-off.
@@ -29,6 +31,16 @@ from bha.experiments.babble import TrialConfig, babble_trial, plant_factory_for,
 
 REFERENCE = json.loads((Path(__file__).parent / "data" / "runner_reference.json").read_text())
 pytestmark = pytest.mark.reference
+
+
+@pytest.fixture(scope="module", autouse=True)
+def ranges_v2():
+    """The CC plant's Q as recorded: models/ranges.json of the twin v2 (the twin v3 re-measured it)."""
+    from bha.twin import ranges
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(ranges, "ranges_path", lambda: Path(__file__).parent / "data" / "ranges_v2.json")
+        yield
 
 
 def _matches(got, ref) -> None:

@@ -70,7 +70,7 @@ def test_committed_xml_is_fresh() -> None:
 
 def test_committed_files_load_on_their_own() -> None:
     m = mujoco.MjModel.from_xml_path(str(BHA_XML))
-    assert m.nu == 9 and m.nkey == 1 and m.key("home") is not None
+    assert m.nu == 9 and m.nkey == 2 and m.key("home") is not None and m.key("relaxed") is not None
     scene = mujoco.MjModel.from_xml_path(str(MODELS_DIR / "scene.xml"))
     assert scene.camera("side") is not None and scene.camera("top") is not None
     assert scene.nmocap == 2

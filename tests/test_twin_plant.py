@@ -167,12 +167,14 @@ def test_hold_many_equals_hold_pressure() -> None:
 
 
 def test_creep_keeps_moving_after_a_pressure_step() -> None:
-    """The viscoelastic element: after a pressure step the lengths still move by more than 0.5 mm between
-    2 s and 20 s (the trunk takes seconds to its equilibrium, [paper] II-A), and not without it."""
-    for cfg, moves in ((ModelConfig(), True), (ModelConfig().without("creep"), False)):
+    """The viscoelastic chain: after a pressure step the lengths still move by more than 0.1 mm between
+    5 s and 20 s (the trunk takes seconds to its equilibrium, [paper] II-A), and not without it, once the
+    folds' damping (0.5 s) has let the step through (ideal chambers in both, so the valves' lag does not
+    enter)."""
+    for cfg, moves in ((ModelConfig().without("pneumatics"), True), (ModelConfig().without("pneumatics", "creep"), False)):
         p = TwinPlant(seed=0, noise=NoiseParams(0.0, 0.0), config=cfg)
         p.hold_pressure(np.zeros(9), 20.0)
         mid = 0.5 * BHAGeometry().pressure_max_per_bellow
-        at2 = p.hold_pressure(mid, 2.0).extra["q_true"]
-        at20 = p.hold_pressure(mid, 18.0).extra["q_true"]
-        assert (np.abs(at20 - at2).max() > 0.5e-3) == moves, np.abs(at20 - at2).max()
+        at5 = p.hold_pressure(mid, 5.0).extra["q_true"]
+        at20 = p.hold_pressure(mid, 15.0).extra["q_true"]
+        assert (np.abs(at20 - at5).max() > 0.1e-3) == moves, np.abs(at20 - at5).max()

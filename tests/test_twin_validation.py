@@ -13,7 +13,8 @@ from bha.experiments.twin_validation import VALIDATIONS
 
 
 def test_validation_registry() -> None:
-    assert set(VALIDATIONS) == {"table1", "settling", "repeatability", "fig3", "dyn-vs-kin", "rest", "hysteresis", "pneumatics"}
+    assert set(VALIDATIONS) == {"table1", "table1-after", "settling", "repeatability", "fig3", "dyn-vs-kin", "rest", "hysteresis",
+                                "pneumatics", "uncertainty"}
 
 
 def test_table1_segment3_matches_paper_within_2p5mm() -> None:
@@ -43,6 +44,29 @@ def test_quick_rest_is_at_rest() -> None:
     res = VALIDATIONS["rest"](quick=True, seed=0, out=None)
     json.dumps(res)
     assert res["palm_p2p_mm"] <= 0.1
+    assert res["creep_drift_mm"] > res["palm_p2p_mm"]  # the long memory is on in the twin, and reported
+
+
+def test_quick_rest_under_sensor_noise() -> None:
+    """The closed loop at rest with the default noise: latched valves, the palm still within 0.5 mm."""
+    res = VALIDATIONS["rest"](quick=True, seed=0, out=None, noise=True)
+    json.dumps(res)
+    assert res["noise"] and res["palm_p2p_mm"] <= 0.5, res
+    assert res["setpoint_p2p_mbar"] < 5.0  # noise does not keep re-opening the valves
+
+
+def test_quick_table1_after_contract() -> None:
+    from bha.experiments.table1_after import Table1AfterConfig, table1_after
+
+    res = table1_after(Table1AfterConfig.quick(samples=200))
+    json.dumps(res)
+    assert res["fitted_to_after"] is False
+    assert np.array(res["predicted"]).shape == (5, 3) and np.array(res["paper"]).shape == (5, 3)
+    change = np.abs(np.array(res["predicted"]) - np.array(res["twin_before"]))
+    assert res["moved_gt_2_5mm"] == int(np.sum(change > 2.5e-3)) and res["moved_gt_5mm"] == int(np.sum(change > 5e-3))
+    assert (res["paper_moved_gt_2_5mm"], res["paper_moved_gt_5mm"]) == (6, 4)
+    err = np.abs(np.array(res["predicted"]) - np.array(res["paper"]))
+    assert res["max_error_m"] == pytest.approx(err.max(), abs=1e-6) and res["mean_error_m"] == pytest.approx(err.mean(), abs=1e-6)
 
 
 def test_quick_settling_palm_criterion(tmp_path) -> None:
@@ -67,7 +91,7 @@ def test_pneumatics_rise_times_contract() -> None:
     json.dumps(res)
     rise = res["rise_s"]
     assert set(rise) == {"fill_short", "fill_long", "vent_short", "vent_long"}
-    assert all(0.05 <= v <= 1.0 for v in rise.values()), rise
+    assert all(0.05 <= v <= 2.0 for v in rise.values()), rise  # sector chambers: several times the round tubes' volume
     assert rise["fill_long"] > rise["fill_short"]
 
 
@@ -96,16 +120,16 @@ def test_calibration_parameter_vector_round_trip() -> None:
 
 
 def test_calibration_recovers_a_known_parameter() -> None:
-    """Table I of a twin whose walls are 15 % stiffer: the fit of the wall stiffness alone finds it."""
+    """Table I of a twin whose frame is 30 % stiffer: the fit of the frame alone finds it."""
     from dataclasses import replace
 
     from bha.twin.calibrate import calibrate, table1_seg3
-    from bha.twin.twin_params import default_params
+    from bha.twin.twin_params import default_params, derived_params
 
     truth = default_params()
     seg3 = truth.segments[2]
-    stiff = replace(seg3, wall_stiffness=tuple(1.15 * k for k in seg3.wall_stiffness))
-    target = table1_seg3(default_params(seg3=stiff))
-    fitted, report = calibrate(max_nfev=20, start=truth, fit=("wall_stiffness",), target=target)
-    assert fitted.segments[2].wall_stiffness[0] == pytest.approx(stiff.wall_stiffness[0], rel=0.01)
+    stiff = replace(seg3, frame_axial=1.3 * seg3.frame_axial)
+    target = table1_seg3(derived_params(replace(truth, segments=(*truth.segments[:2], stiff))))
+    fitted, report = calibrate(max_nfev=20, start=truth, fit=("segments[2].frame_axial",), target=target)
+    assert fitted.segments[2].frame_axial == pytest.approx(stiff.frame_axial, rel=0.01)
     assert report["max_abs_residual_mm"] < 0.05

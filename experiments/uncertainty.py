@@ -1,0 +1,184 @@
+"""Global sensitivity of the twin's answers to its assumed parameters (`bha validate uncertainty`).
+
+The factors are every parameter tagged [assume] in the twin's dataclasses (bha.twin.param_meta), over
+the plausible range stated beside it: the model's (bha.twin.twin_params), the length controller's and the
+sensors'. A field that every segment has (e.g. ``stop_min``) is one factor, set on segment 3, from which
+segments 1 and 2 are derived as in the shipped twin; a per-segment tuple (the folds' yield forces) moves
+all its entries together from their lows to their highs. A factor tagged ``log`` is sampled
+log-uniformly. Calibrated values stay at the calibration: the band says how much the assumptions move
+the answers of the twin as shipped, not of a re-fitted one.
+
+Method: Morris elementary effects (SALib: ``SALib.sample.morris``, ``SALib.analyze.morris``), r
+trajectories of D + 1 points on a 4-level grid; every point runs the outputs of
+bha.experiments.uncertainty_outputs with common random numbers, in parallel processes. Per output:
+
+  nominal   the shipped twin's value (the same reduced protocol)
+  p05, p95  the 5th and 95th percentiles over the Morris sample (whose grid weighs the range ends: a
+            slightly conservative band)
+  indices   per factor: ``mu_star`` and ``sigma`` (SALib); ``first`` = mu^2 / (12 V) and
+            ``total`` = (mu^2 + sigma^2) / (12 V), V the output's variance over the sample corrected from
+            the p-level grid to the uniform range (x (p - 1) / (p + 1)). For a model linear in the
+            factors (uniform on their ranges) these are the first-order and total Sobol indices; in
+            general ``total`` is the derivative-based estimate of the total effect (Sobol & Kucherenko
+            2009: the mean squared elementary effect) and exceeds ``first`` by the factor's
+            interactions and curvature.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, replace
+from typing import Any, Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from bha.twin.length_controller import ControllerParams
+from bha.twin.param_meta import rows
+from bha.twin.twin import NoiseParams
+from bha.twin.twin_params import ModelConfig, default_params, derived_params, replace_path
+from bha.experiments.engine.parallel import run_parallel
+from bha.experiments.uncertainty_outputs import OUTPUTS, OutputSizes, Variant, outputs
+
+SEGMENT = "params.segments[2]."
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One uncertain parameter: its dotted path (``params.``, ``controller.`` or ``noise.``) and range."""
+
+    name: str
+    low: Any
+    high: Any
+    source: str
+    why: str
+    log: bool = False
+
+    def value(self, u: float) -> Any:
+        """The parameter's value at ``u`` in [0, 1] along its range."""
+        lo, hi = np.asarray(self.low, dtype=float), np.asarray(self.high, dtype=float)
+        v = lo * (hi / lo) ** u if self.log else lo + u * (hi - lo)
+        return tuple(float(x) for x in v) if v.ndim else float(v)
+
+
+def factors() -> list[Factor]:
+    """Every assumed parameter of the shipped twin with its range (module docstring)."""
+    out: dict[str, Factor] = {}
+    sources = (("params.", default_params()), ("controller.", ControllerParams()), ("noise.", NoiseParams()))
+    for prefix, obj in sources:
+        for path, _, meta in rows(obj, prefix):
+            if meta["lo"] is None or (path.startswith("params.segments[") and not path.startswith(SEGMENT)):
+                continue  # segments 1 and 2 follow segment 3
+            name = path.replace(SEGMENT, "params.segments[*].")
+            out[name] = Factor(name, meta["lo"], meta["hi"], meta["source"], meta["why"], bool(meta["log"]))
+    return list(out.values())
+
+
+def variant(point: NDArray[np.float64], names: list[Factor]) -> Variant:
+    """The twin at ``point`` (one u in [0, 1] per factor)."""
+    objs: dict[str, Any] = {"params": default_params(), "controller": ControllerParams(), "noise": NoiseParams()}
+    for f, u in zip(names, point):
+        head, _, path = f.name.replace("params.segments[*].", SEGMENT).partition(".")
+        objs[head] = replace_path(objs[head], path, f.value(float(u)))
+    return Variant(replace(ModelConfig(), params=derived_params(objs["params"])), objs["controller"], objs["noise"])
+
+
+@dataclass(frozen=True)
+class UncertaintyConfig:
+    """The sensitivity run: Morris trajectories over :func:`factors` (or the first ``max_factors``)."""
+
+    trajectories: int = 4  # Morris r
+    levels: int = 4  # Morris grid levels p
+    seed: int = 0  # the Morris sample's and the outputs' common random numbers
+    workers: int = 2
+    sizes: OutputSizes = OutputSizes()
+    max_factors: int = 0  # 0 = all
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.trajectories <= 1000 or self.levels < 2 or self.levels % 2:
+            raise ValueError(f"trajectories: need 1..1000 and an even number of levels >= 2, got {self.trajectories}, {self.levels}")
+        if not 1 <= self.workers <= 256:
+            raise ValueError(f"workers: need 1..256, got {self.workers}")
+
+    @classmethod
+    def paper(cls, **overrides: Any) -> "UncertaintyConfig":
+        """Every factor, 4 trajectories, the reduced protocols of OutputSizes: <= 15 min on 2 cores."""
+        return cls(**overrides)
+
+    @classmethod
+    def quick(cls, **overrides: Any) -> "UncertaintyConfig":
+        """Two factors, two trajectories, tiny protocols: the contract's shape, for tests."""
+        return cls(**{**dict(trajectories=2, sizes=OutputSizes.quick(), max_factors=2), **overrides})
+
+
+def _evaluate(point: NDArray[np.float64], names: list[Factor], sizes: OutputSizes, seed: int) -> dict[str, float]:
+    return outputs(variant(point, names), sizes, seed)
+
+
+def analyse(problem: dict[str, Any], X: NDArray[np.float64], Y: NDArray[np.float64], levels: int) -> dict[str, dict[str, float]]:
+    """Per factor: SALib's mu_star and sigma and the first/total estimates of the module docstring."""
+    from SALib.analyze import morris
+
+    res = morris.analyze(problem, X, Y, num_levels=levels, print_to_console=False)
+    var = float(np.var(Y)) * (levels - 1) / (levels + 1)  # grid -> uniform (module docstring)
+    scale = 12.0 * var if var > 0 else np.inf
+    return {name: {"first": float(res["mu"][i] ** 2 / scale), "total": float((res["mu"][i] ** 2 + res["sigma"][i] ** 2) / scale),
+                   "mu_star": float(res["mu_star"][i]), "sigma": float(res["sigma"][i])}
+            for i, name in enumerate(problem["names"])}
+
+
+def uncertainty(config: UncertaintyConfig = UncertaintyConfig(), progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Run the Morris design and return ``{"parameters": [...], "outputs": {NAME: {...}}}`` (module docstring)."""
+    from SALib.sample import morris as morris_sample
+
+    t0 = time.perf_counter()
+    names = factors()
+    if config.max_factors:
+        names = names[: config.max_factors]
+    problem = {"num_vars": len(names), "names": [f.name for f in names], "bounds": [[0.0, 1.0]] * len(names)}
+    X = morris_sample.sample(problem, config.trajectories, num_levels=config.levels, seed=config.seed)
+    if progress is not None:
+        progress(f"uncertainty: {len(names)} factors, {len(X)} variants + nominal on {config.workers} workers")
+    tasks = [(x, names, config.sizes, config.seed) for x in X]
+    results = run_parallel(_evaluate, tasks + [(np.zeros(0), [], config.sizes, config.seed)], config.workers)
+    nominal = results.pop()
+    out: dict[str, Any] = {}
+    for name in OUTPUTS:
+        Y = np.array([r[name] for r in results])
+        out[name] = {"nominal": nominal[name], "p05": float(np.percentile(Y, 5)), "p95": float(np.percentile(Y, 95)),
+                     "indices": analyse(problem, X, Y, config.levels)}
+    return {
+        "parameters": [{"name": f.name, "low": f.low, "high": f.high, "source": f.source, "why": f.why, "log": f.log} for f in names],
+        "outputs": out,
+        "method": {"sampler": "SALib.sample.morris", "analysis": "SALib.analyze.morris", "trajectories": config.trajectories,
+                   "levels": config.levels, "variants": int(len(X)), "seed": config.seed, "sizes": dataclasses.asdict(config.sizes)},
+        "wall_s": round(time.perf_counter() - t0, 1),
+    }
+
+
+def plot_indices(result: dict[str, Any], out: Any, top: int = 8) -> str | None:
+    """Total indices of the ``top`` factors of each output (one panel per output)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from bha.experiments.engine.results import save_figure
+
+    names = list(result["outputs"])
+    cols = 4
+    fig, axes = plt.subplots((len(names) + cols - 1) // cols, cols, figsize=(16, 3.2 * ((len(names) + cols - 1) // cols)))
+    for ax, name in zip(np.ravel(axes), names):
+        o = result["outputs"][name]
+        best = sorted(o["indices"].items(), key=lambda kv: -kv[1]["total"])[:top]
+        labels = [k.split(".", 1)[1].replace("segments[*].", "") for k, _ in best][::-1]
+        ax.barh(labels, [v["total"] for _, v in best][::-1], color="tab:orange", label="total")
+        ax.barh(labels, [v["first"] for _, v in best][::-1], color="tab:blue", label="first")
+        ax.set_title(f"{name}: {o['nominal']:.3g} [{o['p05']:.3g}, {o['p95']:.3g}]", fontsize=8)
+        ax.tick_params(labelsize=6)
+    for ax in np.ravel(axes)[len(names):]:
+        ax.axis("off")
+    np.ravel(axes)[0].legend(fontsize=7)
+    fig.tight_layout()
+    return save_figure(fig, out, "twin_uncertainty.png")
