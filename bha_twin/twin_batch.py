@@ -1,0 +1,248 @@
+"""TwinBatch: N independent MuJoCo twins stepped together, each bit-identical to a single TwinPlant.
+
+One MjModel, one MjData per twin (a persistent ``mujoco.batch.Batch``), and per controller tick one call
+that advances the physics of all N twins on a persistent thread pool with the GIL released. The
+potentiometers, the 25 Hz length controller (bha.twin.length_controller) and the chambers
+(bha.twin.pneumatics) run once per tick on (N, 9) arrays: the same tick code as TwinPlant's
+(twin._Ticks), so the Python cost per tick is shared by the N twins.
+
+Why ``mujoco.batch`` and not ``mujoco.rollout``: rollout is computationally stateless (the installed
+docs, python.rst "rollout": "For simulations that persist between calls, see batch"). It takes the
+mjSTATE_FULLPHYSICS state and a warm start in, but gives back neither the final warm start nor any
+other state, so a tick after one in which an end stop (a tendon limit) engaged would start its solver
+from another guess than TwinPlant's ``mj_step`` does. A persistent Batch keeps each twin's whole
+mjSTATE_INTEGRATION row (warm start included) between calls, and the installed docs promise results
+bit-identical to a loop over one MjData per simulation at any thread count.
+
+Seeds: twin k draws its sensor noise from ``np.random.default_rng(seeds[k])``, by default
+``seeds = [seed, seed + 1, ..., seed + n - 1]``: twin k is ``TwinPlant(seed=seeds[k])`` to the bit.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from mujoco import batch as mj_batch
+from numpy.typing import ArrayLike, NDArray
+
+from bha.twin._checks import as_array
+from bha.twin.geometry import N_BELLOWS, BHAGeometry
+from bha.twin.length_controller import ControllerParams, ControllerState
+from bha.twin.pneumatics import ChamberState
+from bha.twin.twin import NoiseParams, TwinInstabilityError, TwinPlant, _Ticks
+from bha.twin.twin_params import ModelConfig
+
+
+@dataclass(frozen=True)
+class BatchObservation:
+    """What N plants measured after a step; row k is twin k's :class:`bha.learning.plant.Observation`."""
+
+    q: NDArray[np.float64]  # (N, 9) measured lengths [m]
+    x: NDArray[np.float64]  # (N, 3) measured palm positions [m]
+    t: NDArray[np.float64]  # (N,) plant times [s]
+    saturated: NDArray[np.bool_]  # (N,) some bellow pinned at a pressure limit
+    q_true: NDArray[np.float64]  # (N, 9) noise-free lengths [m]
+    x_true: NDArray[np.float64] | None = None  # (N, 3) noise-free palm positions [m] (twin only)
+    pressure: NDArray[np.float64] | None = None  # (N, 9) chamber gauge pressures [bar] (twin only)
+
+
+def seeds_of(n: int, seed: int = 0, seeds: ArrayLike | None = None) -> list[int]:
+    """The per-plant seeds of a batch: ``seeds`` (n integers) if given, else seed, seed + 1, ..."""
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"n: need an integer >= 1, got {n!r}")
+    if seeds is None:
+        return [int(seed) + k for k in range(int(n))]
+    out = [int(s) for s in np.asarray(seeds).reshape(-1)]
+    if len(out) != n or any(s < 0 for s in out):
+        raise ValueError(f"seeds: need {n} non-negative integers, got {len(out)}")
+    return out
+
+
+def batch_ids(ids: ArrayLike | None, n: int) -> NDArray[np.intp]:
+    """Sorted unique plant indices of a batch of n (None: all)."""
+    if ids is None:
+        return np.arange(n)
+    out = np.unique(np.asarray(ids, dtype=np.intp).reshape(-1))
+    if out.size and (out[0] < 0 or out[-1] >= n):
+        raise ValueError(f"ids: need plant indices in 0..{n - 1}, got {out.tolist()}")
+    return out
+
+
+def batch_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
+    """An (n, 9) finite command array, or a ValueError naming ``name``."""
+    a = as_array(value, name, N_BELLOWS)
+    if a.shape != (n, N_BELLOWS):
+        raise ValueError(f"{name}: expected shape ({n}, 9), got {a.shape}")
+    return a
+
+
+class TwinBatch:
+    """N MuJoCo twins of the BHA; twin k behaves as ``TwinPlant(seed=seeds[k], ...)`` to the bit.
+
+    Args:
+        n: number of twins (>= 1).
+        seed: twin k's seed is ``seed + k`` unless ``seeds`` is given.
+        seeds: (n,) explicit per-twin seeds.
+        threads: threads of the physics (default: the cores this process may use); results do not
+            depend on it.
+        sample_period, noise, config, geometry, controller, model: as :class:`TwinPlant`'s.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        seed: int = 0,
+        seeds: ArrayLike | None = None,
+        sample_period: float = 0.2,
+        noise: NoiseParams = NoiseParams(),
+        config: ModelConfig = ModelConfig(),
+        geometry: BHAGeometry = BHAGeometry(),
+        controller: ControllerParams = ControllerParams(),
+        model: mujoco.MjModel | None = None,
+        threads: int | None = None,
+    ) -> None:
+        self.seeds = seeds_of(n, seed, seeds)
+        self.n = len(self.seeds)
+        if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
+            raise ValueError(f"threads: need an integer >= 1, got {threads!r}")
+        # One TwinPlant holds the model and the tick code's parts (controller, chambers, sensors):
+        # the batch reuses them, so nothing about a twin is defined twice.
+        self.template = TwinPlant(seed=self.seeds[0], sample_period=sample_period, noise=noise, config=config,
+                                  geometry=geometry, controller=controller, model=model, threads=1)
+        p = self.template
+        self.model, self.noise, self.geometry, self.sample_period = p.model, noise, geometry, p.sample_period
+        self.controller, self.pneumatics, self.q_home = p.controller, p.pneumatics, p.q_home
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+        self.threads = int(threads) if threads is not None else cores
+        self._batch = mj_batch.Batch(self.model, nsim=self.n, nthread=max(1, min(self.threads, self.n)), persistent=True)
+        self._sd = self._batch.bind("sensordata")  # one substep behind the state after a step, as with mj_step
+        self._ctrl = self._batch.bind("ctrl")
+        self._time = self._batch.bind("time")
+        self._rngs = [np.random.default_rng(s) for s in self.seeds]
+        zeros = np.zeros((self.n, N_BELLOWS))
+        self._cstate = ControllerState(zeros.copy(), zeros.copy(), zeros.astype(bool), zeros.copy(), zeros.astype(bool))
+        self._chambers = ChamberState(zeros.copy(), zeros.copy())
+        self._q_star = np.broadcast_to(self.q_home, (self.n, N_BELLOWS)).copy()
+        self.reset()
+
+    # ---- interface ----------------------------------------------------------------------------------
+    def reseed(self, k: int, seed: int) -> None:
+        """Restart twin k's sensor-noise generator from ``seed`` (its plant state untouched)."""
+        self.seeds[k] = int(seed)
+        self._rngs[k] = np.random.default_rng(seed)
+
+    def reset(self, ids: ArrayLike | None = None) -> BatchObservation:
+        """Twins ``ids`` (default all) back to the ``home`` keyframe at time 0, as TwinPlant.reset; observe them.
+
+        Returns the observations of the reset twins only (rows in the order of the sorted ``ids``): the
+        others draw no noise, so each twin's sequence stays that of a single plant.
+        """
+        ids = self._ids(ids)
+        p = self.template
+        self._batch.reset(ids, keyframe=p._key)  # mj_resetDataKeyframe + mj_forward, per twin
+        sd, ctrl = self._sd[ids], self._ctrl[ids]
+        for i, k in enumerate(ids):  # row by row: the single plant's shapes, so its numbers to the bit
+            ch = self.pneumatics.state(ctrl[i], sd[i, p._len_slice] + p._line_zero)
+            self._chambers.p_abs[k], self._chambers.volume[k] = ch.p_abs, ch.volume
+            st = self.controller.initial_state(ctrl[i], p.pots.measured(sd[i]) + p._tick_noise(1, self._rngs[k])[0])
+            for name in ("integral", "q_filt", "holding", "last_e", "last_push"):
+                getattr(self._cstate, name)[k] = getattr(st, name)
+            self._q_star[k] = self.q_home
+        return self._observe(ids)
+
+    def step(self, q_star: ArrayLike) -> BatchObservation:
+        """Command postures q_star (N, 9) [m] and advance every twin one sample period; observe."""
+        self._q_star = self._check(q_star, "q_star")
+        self._advance(self.template._ticks, self._q_star, None)
+        return self._observe(None)
+
+    def settle(self, q_star: ArrayLike, seconds: float = 20.0) -> BatchObservation:
+        """Command q_star (N, 9) and hold it for ``seconds`` (rounded to controller ticks); observe."""
+        self._q_star = self._check(q_star, "q_star")
+        self._advance(self.template._ticks_of(seconds), self._q_star, None)
+        return self._observe(None)
+
+    def hold_pressure(self, pressure: ArrayLike, seconds: float = 20.0) -> BatchObservation:
+        """Open loop: hold set-points (N, 9) [bar] for ``seconds``, as TwinPlant.hold_pressure per twin."""
+        p = self._check(pressure, "pressure")
+        setpoint = np.clip(p, self.geometry.pressure_min, self.geometry.pressure_max_per_bellow)
+        self._advance(self.template._ticks_of(seconds), None, setpoint)
+        pressures, q_true = self.pneumatics.gauge(self._chambers), self.true_lengths
+        for k, r in enumerate(self._rngs):  # the controller's bumpless restart draws one noise row, as the single plant
+            st = self.controller.initial_state(pressures[k], q_true[k] + self.template._tick_noise(1, r)[0])
+            for name in ("integral", "q_filt", "holding", "last_e", "last_push"):
+                getattr(self._cstate, name)[k] = getattr(st, name)
+        self._q_star = q_true
+        return self._observe(None)
+
+    # ---- state ----------------------------------------------------------------------------------------
+    @property
+    def time(self) -> NDArray[np.float64]:
+        """(N,) simulated times [s]."""
+        return self._time.copy()
+
+    @property
+    def true_lengths(self) -> NDArray[np.float64]:
+        """(N, 9) noise-free differenced potentiometer lengths [m]."""
+        return self.template.pots.measured(self._sd)
+
+    @property
+    def effector(self) -> NDArray[np.float64]:
+        """(N, 3) noise-free palm positions [m]."""
+        a = self.template._palm_adr
+        return self._sd[:, a : a + 3].copy()
+
+    @property
+    def pressures(self) -> NDArray[np.float64]:
+        """(N, 9) chamber gauge pressures [bar]."""
+        return self.pneumatics.gauge(self._chambers)
+
+    @property
+    def qpos(self) -> NDArray[np.float64]:
+        """(N, nq) the twins' joint positions (for viewers that film a batch)."""
+        return self._batch.bind("qpos").copy()
+
+    def get_data(self, k: int) -> mujoco.MjData:
+        """Twin k's whole MjData (a copy: to render it or pass it to any MuJoCo function)."""
+        return self._batch.get_data(int(k))
+
+    # ---- internals ------------------------------------------------------------------------------------
+    def _ids(self, ids: ArrayLike | None) -> NDArray[np.intp]:
+        return batch_ids(ids, self.n)
+
+    def _check(self, value: ArrayLike, name: str) -> NDArray[np.float64]:
+        return batch_array(value, name, self.n)
+
+    def _advance(self, ticks: int, q_star: NDArray[np.float64] | None, setpoint: NDArray[np.float64] | None) -> None:
+        """``ticks`` ticks of every twin: one physics call per tick for all N."""
+        p, b, nstep = self.template, self._batch, self.template._nstep
+        if setpoint is None:  # each twin's noise from its own generator, in the single plant's shapes
+            noise = np.stack([p._tick_noise(ticks, r) for r in self._rngs], axis=1)  # (ticks, N, 9)
+        else:
+            noise = np.zeros((0, N_BELLOWS))
+        loop = _Ticks(p, lambda: self._sd, self._ctrl, lambda: b.step(nstep=nstep), self._cstate, self._chambers)
+        try:
+            loop.run(ticks, q_star, noise, setpoint)
+        finally:
+            self._chambers = loop.chambers
+        bad = np.flatnonzero(b.warning[:, :, 1].any(axis=1) | ~np.isfinite(b.bind("qpos")).all(axis=1))
+        if bad.size:
+            raise TwinInstabilityError(f"twins {bad.tolist()}: MuJoCo simulation unstable (warnings or NaN/inf in the state)")
+
+    def _observe(self, ids: NDArray[np.intp] | None) -> BatchObservation:
+        """Read twins ``ids`` (default all), each drawing its observation noise as TwinPlant._observe does."""
+        p = self.template
+        ids = np.arange(self.n) if ids is None else ids
+        q_true, x_true = self.true_lengths[ids], self.effector[ids]
+        q, x = q_true.copy(), x_true.copy()
+        for i, k in enumerate(ids):
+            r = self._rngs[k]
+            q[i] = q_true[i] + p._tick_noise(1, r)[0]
+            if self.noise.marker_noise > 0:
+                x[i] = x_true[i] + r.normal(0.0, self.noise.marker_noise, 3)
+        sat = self.controller.saturated(self._cstate).any(axis=1)[ids]
+        return BatchObservation(q=q, x=x, t=self._time[ids].copy(), saturated=sat, q_true=q_true, x_true=x_true,
+                                pressure=self.pressures[ids])
