@@ -19,12 +19,16 @@ the base, farther than the trunk's greatest reach, 1.01 m; pressures from vacuum
 supply pressure; tested under bang-bang actions).
 
 Reward: -||x - x*|| [m] on the measured palm (what the agent sees; :meth:`compute_reward` gives the same
-for any goals). Terminated when that distance is below ``tolerance`` (default 1 cm). The time limit
+for any goals). A continuing task by default, as gymnasium-robotics' goal envs: success (distance below
+``tolerance``, default 1 cm) is reported in ``info["is_success"]`` and never ends the episode, so the
+stored dones stay valid for goals relabelled by HER. ``terminate_on_success=True`` ends the episode on
+success (the behaviour before issue 22). :meth:`compute_terminated` and :meth:`compute_truncated` give
+the flags for any goals, as gymnasium-robotics' ``GoalEnv`` does. The time limit
 belongs to the registry (``max_episode_steps`` = 100 steps = 20 s at 5 Hz: the paper's time per target,
 Sec. IV-A/IV-C, in which the twin settles, Sec. II-B): ``gymnasium.make`` truncates there, and
 ``gymnasium.make("BHAReach-v0", max_episode_steps=N)`` changes it. The unwrapped environment never
 truncates.
-info: ``distance`` [m], ``is_success`` (= terminated), ``saturated`` (the plant could not execute the
+info: ``distance`` [m], ``is_success``, ``saturated`` (the plant could not execute the
 command), ``time`` [s] of the plant.
 
 Reset: the plant returns to its home posture (at equilibrium); the target is drawn uniformly from
@@ -61,6 +65,7 @@ class BHAReachEnv(gym.Env):
         action: "length" (default) or "pressure" (twin only).
         target_set: where reset draws targets: "grid" (X*, default), "inside" or "outside".
         tolerance: success distance [m] (default 0.01).
+        terminate_on_success: end the episode on success (default False: a continuing task).
         sample_period: time per step [s] (default 0.2 = 5 Hz; on the twin a multiple of 40 ms).
         render_mode: None or "rgb_array" (bha.gym.render).
         width, height: size of each of the two rendered views [px].
@@ -75,6 +80,7 @@ class BHAReachEnv(gym.Env):
         action: str = "length",
         target_set: str = "grid",
         tolerance: float = 0.01,
+        terminate_on_success: bool = False,
         sample_period: float = 0.2,
         render_mode: str | None = None,
         width: int = 320,
@@ -88,6 +94,8 @@ class BHAReachEnv(gym.Env):
             raise ValueError("action: 'pressure' needs plant='twin' (the CC plant has no chambers)")
         if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
             raise ValueError(f"tolerance: need a finite distance > 0 m, got {tolerance!r}")
+        if not isinstance(terminate_on_success, (bool, np.bool_)):
+            raise ValueError(f"terminate_on_success: need True or False, got {terminate_on_success!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: choose None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         for name, v in (("width", width), ("height", height)):
@@ -102,6 +110,7 @@ class BHAReachEnv(gym.Env):
 
         self.plant_name, self.action_kind = plant, action
         self.tolerance = float(tolerance)
+        self.terminate_on_success = bool(terminate_on_success)
         self.render_mode, self.width, self.height = render_mode, int(width), int(height)
         self.plant = make_plant(plant, seed=0, sample_period=sample_period, **(plant_kwargs or {}))
         ranges = getattr(self.plant, "ranges", None)  # the CC plant's own; the twin's are the packaged measurement
@@ -153,13 +162,23 @@ class BHAReachEnv(gym.Env):
         else:
             self._last = self.plant.hold_pressure(command, self.plant.sample_period)
         distance = self._distance()
-        terminated = distance < self.tolerance
+        terminated = self.terminate_on_success and distance < self.tolerance
         return self._observation(), -distance, terminated, False, self._info(distance)
 
     def compute_reward(self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any = None) -> NDArray[np.float64] | float:
         """-||achieved - desired|| [m] over the last axis (HER relabelling); the step reward for the step's goals."""
         d = -np.linalg.norm(np.asarray(achieved_goal, dtype=np.float64) - np.asarray(desired_goal, dtype=np.float64), axis=-1)
         return float(d) if np.ndim(d) == 0 else d
+
+    def compute_terminated(self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any = None) -> NDArray[np.bool_] | bool:
+        """Whether the goals end an episode (over the last axis): within ``tolerance`` if
+        ``terminate_on_success``, else never (a continuing task)."""
+        return _terminated(achieved_goal, desired_goal, self.tolerance, self.terminate_on_success)
+
+    def compute_truncated(self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any = None) -> NDArray[np.bool_] | bool:
+        """Never from the goals: the time limit is the registry's (``max_episode_steps``)."""
+        shape = np.shape(np.asarray(achieved_goal))[:-1]
+        return False if shape == () else np.zeros(shape, dtype=bool)
 
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode is None:
@@ -200,6 +219,12 @@ class BHAReachEnv(gym.Env):
     def _info(self, distance: float | None = None) -> dict[str, Any]:
         d = self._distance() if distance is None else distance
         return {"distance": d, "is_success": bool(d < self.tolerance), "saturated": bool(self._last.saturated), "time": float(self._last.t)}
+
+
+def _terminated(achieved: ArrayLike, desired: ArrayLike, tolerance: float, on_success: bool) -> NDArray[np.bool_] | bool:
+    d = np.linalg.norm(np.asarray(achieved, dtype=np.float64) - np.asarray(desired, dtype=np.float64), axis=-1)
+    t = (d < tolerance) & on_success
+    return bool(t) if np.ndim(t) == 0 else t
 
 
 def _choice(name: str, value: Any, choices: tuple[str, ...]) -> None:

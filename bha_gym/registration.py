@@ -4,6 +4,7 @@ from __future__ import annotations
 
 ENV_ID = "BHAReach-v0"
 ENTRY_POINT = "bha.gym.env:BHAReachEnv"
+VECTOR_ENTRY_POINT = "bha.gym.vector_env:BHAReachVectorEnv"  # gymnasium.make_vec(..., vectorization_mode="vector_entry_point")
 # 100 steps = 20 s at 5 Hz: the paper's time per target (Sec. IV-A/IV-C), in which the twin settles
 # (Sec. II-B). The registry owns the limit: gym.make wraps the env in a TimeLimit, and
 # gym.make(ENV_ID, max_episode_steps=N) lengthens or shortens it.
@@ -15,4 +16,5 @@ def register_envs() -> None:
     import gymnasium
 
     if ENV_ID not in gymnasium.registry:
-        gymnasium.register(id=ENV_ID, entry_point=ENTRY_POINT, max_episode_steps=MAX_EPISODE_STEPS)
+        gymnasium.register(id=ENV_ID, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT,
+                           max_episode_steps=MAX_EPISODE_STEPS)

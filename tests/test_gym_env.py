@@ -139,12 +139,13 @@ def test_actions_map_minus_one_and_one_to_the_range_box():
 
 
 def test_terminates_within_the_tolerance_and_truncates_after_max_episode_steps():
-    env = gymnasium.make("BHAReach-v0", plant="cc", max_episode_steps=3, tolerance=0.01)
+    """terminate_on_success=True: the behaviour before issue 22."""
+    env = gymnasium.make("BHAReach-v0", plant="cc", max_episode_steps=3, tolerance=0.01, terminate_on_success=True)
     a = np.full(9, 0.2, dtype=np.float32)
     env.reset(seed=0)
     palm = env.step(a)[0]["achieved_goal"]  # the noise-free CC plant reaches the same palm for the same command
     for offset, tol, ends in ((0.0, 0.01, True), (0.02, 0.01, False), (0.02, 0.03, True)):
-        env = gymnasium.make("BHAReach-v0", plant="cc", max_episode_steps=3, tolerance=tol)
+        env = gymnasium.make("BHAReach-v0", plant="cc", max_episode_steps=3, tolerance=tol, terminate_on_success=True)
         env.reset(seed=0, options={"target": palm + [offset, 0.0, 0.0]})
         obs, reward, terminated, truncated, info = env.step(a)
         assert terminated is ends and info["is_success"] is ends and truncated is False
@@ -157,6 +158,24 @@ def test_terminates_within_the_tolerance_and_truncates_after_max_episode_steps()
     assert flags == [(False, False), (False, False), (False, True)]
     goals = np.zeros((4, 3))
     np.testing.assert_allclose(env.unwrapped.compute_reward(goals + [0.0, 0.03, 0.04], goals, [{}] * 4), np.full(4, -0.05))
+    near = goals + [[0.0, 0.0, 0.005], [0.0, 0.0, 0.05], [0.0, 0.0, 0.0], [0.02, 0.0, 0.0]]
+    assert env.unwrapped.compute_terminated(near, goals, [{}] * 4).tolist() == [True, False, True, True]  # tolerance 3 cm
+    assert env.unwrapped.compute_truncated(near, goals, [{}] * 4).tolist() == [False] * 4
+
+
+def test_success_does_not_end_the_episode_by_default():
+    """A continuing task (gymnasium-robotics' goal envs): HER's stored dones stay valid for relabelled goals."""
+    env = gymnasium.make("BHAReach-v0", plant="cc", max_episode_steps=3)
+    a = np.full(9, 0.2, dtype=np.float32)
+    env.reset(seed=0)
+    palm = env.step(a)[0]["achieved_goal"]
+    env.reset(seed=0, options={"target": palm})
+    out = [env.step(a) for _ in range(3)]
+    assert [o[4]["is_success"] for o in out] == [True] * 3
+    assert [o[2:4] for o in out] == [(False, False), (False, False), (False, True)]
+    assert env.unwrapped.compute_terminated(palm, palm) is False
+    with pytest.raises(ValueError, match="^terminate_on_success"):
+        BHAReachEnv(plant="cc", terminate_on_success="yes")
 
 
 @pytest.mark.parametrize(
