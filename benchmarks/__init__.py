@@ -4,7 +4,7 @@ of it, nothing in it imports them. Run from a checkout:
 
     python -m benchmarks NAME [--samples N] [--json]      # or: bha bench NAME [--samples N] [--json]
 
-NAME: cc, twin, learner, trial, env (env needs the gym extra). Each module's docstring says what it
+NAME: cc, twin, learner, trial, env (env needs the gym extra), batch. Each module's docstring says what it
 measures and how; the README and docs/RESULTS.md hold the measured numbers with their dates.
 """
 
@@ -21,6 +21,7 @@ BENCHES: dict[str, str] = {
     "learner": "benchmarks.learner:bench_learner",
     "trial": "benchmarks.trial:bench_trial",
     "env": "benchmarks.env:bench_env",
+    "batch": "benchmarks.batch:bench_batch",
 }
 
 

@@ -18,7 +18,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("name", choices=sorted(BENCHES), help="what to benchmark")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.add_argument("--samples", type=c.positive_int, default=None,
-                        help="sample count for benchmarks that take one (trial: babbling samples, default 90000; twin: timed steps; env: steps per plant, default 2000)")
+                        help="sample count for benchmarks that take one (trial: babbling samples, default 90000; twin: timed steps; env: steps per plant, default 2000; batch: sample periods per size, default 20)")
     args = parser.parse_args(argv)
     try:
         result = run(args.name, args.samples)

@@ -2,8 +2,8 @@
 
     python -m studies.env_baseline --episodes 100 --json
 
-Episode i of a plant is ``env.reset(seed=SEED + i)`` on ``gymnasium.make("BHAReach-v0", plant=...)``
-with default settings (target drawn from X*, 1 cm tolerance, 100 steps), run until it terminates or
+Episode i of a plant is ``env.reset(seed=SEED + i)`` on ``gymnasium.make("BHAReach-v0", plant=..., terminate_on_success=True)``
+(success ends the episode, as when these numbers were measured) with default settings (target drawn from X*, 1 cm tolerance, 100 steps), run until it terminates or
 is truncated. Per plant: the success rate (terminated within the tolerance), the final palm-target
 distance (mean, median, max; at termination or truncation), the mean steps of the successful
 episodes, how many succeeded already within the feedforward hold (the first 5 s), the mean return and
@@ -33,7 +33,7 @@ def run_episodes(plant: str, episodes: int, seed: int = 0, learner: Path | None 
     from bha.learning.llm import LocalLinearMap
 
     path = learner if learner is not None else baseline_learner_path(plant)
-    env = gymnasium.make("BHAReach-v0", plant=plant)
+    env = gymnasium.make("BHAReach-v0", plant=plant, terminate_on_success=True)
     policy = FeedbackPolicy(LocalLinearMap.load(path), env)
     success, final, steps, returns, diverged = [], [], [], [], 0
     t0 = time.perf_counter()

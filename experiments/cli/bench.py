@@ -14,7 +14,7 @@ from pathlib import Path
 
 from bha.experiments.cli import checks as c
 
-NAMES = ("cc", "env", "learner", "trial", "twin")
+NAMES = ("batch", "cc", "env", "learner", "trial", "twin")
 
 
 def checkout(start: Path | None = None) -> Path | None:
@@ -30,7 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("name", choices=NAMES, help="what to benchmark (benchmarks/<NAME>.py)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.add_argument("--samples", type=c.positive_int, default=None,
-                        help="sample count for benchmarks that take one (trial: babbling samples, default 90000; twin: timed steps; env: steps per plant, default 2000)")
+                        help="sample count for benchmarks that take one (trial: babbling samples, default 90000; twin: timed steps; env: steps per plant, default 2000; batch: sample periods per size, default 20)")
 
 
 def check(args: argparse.Namespace) -> None:
