@@ -30,6 +30,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "nonstationary": ("bha.experiments.cli.nonstationary", "Figs. 10a/10b/11 and Table I drift: nonstationary plants, learning on vs off (Sec. V-B, V-C, II-C)"),
     "render": ("bha.experiments.cli.render", "offscreen videos of the twin: babbling, evaluation grid, feedback, posture"),
     "reproduce": ("bha.experiments.cli.reproduce", "reproduce the paper's experiments (sec2, sec4, main, all) into a results folder with report.md"),
+    "twin": ("bha.experiments.cli.twin", "record a twin's log (bha-twin-log-v1): random pressure steps, sweeps or goal babbling, optionally with altered parameters"),
+    "calibrate": ("bha.experiments.cli.calibrate", "fit named twin parameters to robot logs and write a parameter file (bha-twin-params-v1)"),
     "main": ("bha.experiments.cli.main_job", "the main job: one 20 000-sample twin trial with evaluation, feedback, videos and a report (about 3 min 15 s on 2 cores, see README)"),
 }
 
