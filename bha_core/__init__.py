@@ -12,7 +12,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-__version__ = "0.2.0"  # the one place the version is set (pyproject reads it); CHANGELOG.md per release
+__version__ = "0.3.0"  # the one place the version is set (pyproject reads it); CHANGELOG.md per release
 
 # public name -> module that defines it
 _API = {

@@ -11,8 +11,9 @@ stop (how far the worn chamber unfolds) and the cables' bundle spacing. Chambers
 their stops in Table I (a fit of all three leaves their Jacobian columns zero), so their stops are not
 fitted. The objective is the sum of
 the residuals' eighth powers (least_squares on r |r|^3 / 4), close to the largest error, on which the
-contract is (<= 2.5 mm): a plain sum of squares lets the largest grow to spare the others (rms 1.46 /
-max 3.09 mm against 1.53 / 2.24 mm here). The chambers' areas come from the section
+contract is (<= 2.5 mm): a plain sum of squares lets the largest grow to spare the others (measured
+while the fit was designed, creep exponent 0.04: rms 1.46 / max 3.09 mm against 1.53 / 2.24 mm; the
+shipped fit, exponent 0.01: rms 1.53 / max 2.18 mm, models/twin_params.json). The chambers' areas come from the section
 (bha.twin.section), not from the fit. Each residual evaluation builds the twin with the trial parameters
 (segments 1, 2 derived from them), runs the Table I protocol of bha.twin.twin_ranges (open loop, 20 s
 per combination from the relaxed state; gravity, hysteresis, creep and pneumatics on) and compares the

@@ -151,7 +151,9 @@ def validate_repeatability(quick: bool = False, seed: int = 0, out: Path | None 
 def validate_fig3(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
     """Commanded lengths ~ N(0.225 m, 5 mm) i.i.d., 20 s each from home (in parallel); effector stds."""
     rng = np.random.default_rng(seed)
-    n = 40 if quick else 200
+    # The paper drew 200 postures; a std from n draws has a standard error of ~1/sqrt(2n): 5 % at 200 (the
+    # CC model on seed 0's 200 postures is +7 / +11 % off its 20 000-posture value), 2.2 % at 1000.
+    n = 40 if quick else 1000
     plant = TwinPlant(seed=seed)
     plant.reset()
     q_cmd = fig3_postures(Fig3Protocol(n_postures=n), rng)  # the same protocol as the CC calibration
@@ -167,6 +169,7 @@ def validate_fig3(quick: bool = False, seed: int = 0, out: Path | None = None) -
         "saturated_fraction": float(sat.mean()),
         "cc_std_cm": (forward(qs).std(axis=0) * 100).tolist(),
     }
+    result["twin_over_cc"] = (np.array(std_cm) / np.array(result["cc_std_cm"])).round(4).tolist()  # free of the draw's noise
     if out is not None:
         import matplotlib.pyplot as plt
 
