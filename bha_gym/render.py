@@ -1,5 +1,6 @@
 """Frames of BHAReach-v0 (``render_mode="rgb_array"``): (height, 2 * width, 3) uint8, the side view
-(x1 right, x3 up) and the top view (x1 right, x2 up) side by side, the target red, the palm blue.
+(x1 right, x3 up) and the top view (x1 right, x2 up) side by side, the target vermillion, the palm blue
+(bha.twin.rendering's colours).
 
 Twin: the MuJoCo scene (models/scene.xml, drawn by bha.twin.scene_view.SceneView) mirroring the
 twin's posture, through the project's offscreen renderer. The OpenGL backend (EGL, OSMesa fallback)

@@ -81,16 +81,59 @@ def gl_context_class() -> type:
 
 @dataclass(frozen=True)
 class Marker:
-    """A sphere drawn into a frame (target, reached point, trail point)."""
+    """A sphere drawn into a frame (target, reached point, trail point); ``label`` names it in a legend."""
 
     pos: NDArray[np.float64]  # (3,) [m]
     rgba: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 1.0)
     radius: float = 0.01  # [m]
+    label: str = ""
 
 
-TARGET_RGBA = (0.85, 0.1, 0.1, 1.0)  # targets red, as Fig. 7 right
-REACHED_RGBA = (0.1, 0.25, 0.9, 1.0)  # reached points blue
-TRAIL_RGBA = (0.2, 0.7, 0.2, 0.6)
+# Okabe-Ito colours (colour-blind safe), as in bha.experiments.plots: targets vermillion, reached points blue
+TARGET_RGBA = (0.835, 0.369, 0.0, 1.0)
+REACHED_RGBA = (0.0, 0.447, 0.698, 1.0)
+TRAIL_RGBA = (0.0, 0.620, 0.451, 0.7)  # bluish green
+MARKER_RADIUS = {"target": 0.025, "reached": 0.02, "grid": 0.012, "trail": 0.008}  # [m]: 4-10 px at the scene's scale
+
+
+@dataclass(frozen=True)
+class CameraView:
+    """What a fixed camera of a model shows: the world axes along the image's right and up directions, the
+    world coordinates of the image centre along them [m], the view's size [m] and its scale [px/m].
+    Exact for an orthographic camera; for a perspective one, at the plane through the world origin."""
+
+    name: str
+    right: NDArray[np.float64]  # (3,) unit vector
+    up: NDArray[np.float64]  # (3,)
+    centre: tuple[float, float]  # [m] along right, up
+    size: tuple[float, float]  # [m] width, height
+    px_per_m: float
+    orthographic: bool
+
+    def axis_names(self) -> tuple[str, str]:
+        """('x1', 'x3') for the side view: the world axes the image's right and up directions follow."""
+        return tuple(f"x{int(np.argmax(np.abs(v))) + 1}" for v in (self.right, self.up))  # type: ignore[return-value]
+
+    def extent(self) -> tuple[float, float, float, float]:
+        """(left, right, bottom, top) [m] along the image's axes (matplotlib's imshow extent)."""
+        (cx, cy), (w, h) = self.centre, self.size
+        return (cx - w / 2, cx + w / 2, cy - h / 2, cy + h / 2)
+
+
+def camera_view(model, camera: str, width: int, height: int) -> CameraView:  # noqa: ANN001 - mujoco.MjModel
+    """The :class:`CameraView` of a fixed camera of ``model`` (its parent must be the world) at ``width`` x ``height`` px."""
+    import mujoco
+
+    cam = model.camera(camera)
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, cam.quat)
+    R = mat.reshape(3, 3)  # columns: camera x (right), y (up), z (backwards)
+    right, up, pos = R[:, 0], R[:, 1], np.asarray(cam.pos, dtype=np.float64)
+    ortho = bool(model.cam_projection[cam.id])
+    fovy = float(model.cam_fovy[cam.id])
+    h = fovy if ortho else 2.0 * abs(float(pos @ R[:, 2])) * np.tan(np.radians(fovy) / 2.0)
+    w = h * width / height
+    return CameraView(camera, right, up, (float(pos @ right), float(pos @ up)), (w, h), height / h, ortho)
 
 
 class OffscreenRenderer:
@@ -197,12 +240,16 @@ class OffscreenRenderer:
 
 
 def in_view(model: "mujoco.MjModel", data: "mujoco.MjData", camera: str, points: ArrayLike, aspect: float = 1.0, margin: float = 0.0) -> NDArray[np.bool_]:
-    """Whether world points (k, 3) [m] lie inside a camera's view (pinhole, vertical ``fovy``, width/height
-    ``aspect``), ``margin`` [0, 1) of the half-extent kept free at the borders. Needs ``mj_kinematics``/``mj_camlight``."""
+    """Whether world points (k, 3) [m] lie inside a camera's view (pinhole with vertical ``fovy``, or an
+    orthographic view ``fovy`` metres high; width/height ``aspect``), ``margin`` [0, 1) of the half-extent
+    kept free at the borders. Needs ``mj_kinematics``/``mj_camlight``."""
     cam = model.camera(camera).id
     pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
     v = (pts - data.cam_xpos[cam]) @ data.cam_xmat[cam].reshape(3, 3)  # camera frame: x right, y up, -z forward
     depth = -v[:, 2]
+    if model.cam_projection[cam]:  # orthographic: fovy is the view's height in metres
+        half = model.cam_fovy[cam] / 2.0 * (1.0 - margin)
+        return (depth > 0) & (np.abs(v[:, 0]) < half * aspect) & (np.abs(v[:, 1]) < half)
     half = np.tan(np.radians(model.cam_fovy[cam]) / 2.0) * (1.0 - margin)
     with np.errstate(divide="ignore", invalid="ignore"):
         ok = (depth > 0) & (np.abs(v[:, 0] / depth) < half * aspect) & (np.abs(v[:, 1] / depth) < half)

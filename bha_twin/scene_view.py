@@ -10,7 +10,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from bha import models
-from bha.twin.rendering import REACHED_RGBA, TARGET_RGBA, Marker, OffscreenRenderer
+from bha.twin.rendering import REACHED_RGBA, TARGET_RGBA, CameraView, Marker, OffscreenRenderer, camera_view
+
+VIEW_NAMES = {"side": "side view", "top": "top view"}
+SCALE_M = 0.10  # [m] the scale bar in every view
 
 
 # ---- scene ---------------------------------------------------------------------------------------------
@@ -56,7 +59,10 @@ class SceneView:
         # shadows and reflections cost ~5x the render time on a software GL and add nothing here
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
         flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
+        self.views = [camera_view(self.model, c, width, height) for c in self.cameras]
         self.frames = 0
+        self.last_raw: NDArray[np.uint8] | None = None  # the last frame without annotations (stills redraw it)
+        self.last_legend: list[tuple[str, tuple[float, ...]]] = []
 
     def _marker(self, geom: int, body: int, pos: NDArray[np.float64] | None) -> None:
         if pos is None:
@@ -72,18 +78,27 @@ class SceneView:
         markers: Iterable[Marker] = (),
         text: str = "",
         qpos: NDArray[np.float64] | None = None,
+        labels: tuple[str, str] = ("target x*", "reached x"),
     ) -> NDArray[np.uint8]:
-        """(height, width * cameras, 3) uint8 image of the plant now (or of ``qpos``), with the markers and a caption."""
+        """(height, width * cameras, 3) uint8 image of the plant now (or of ``qpos``) with the markers, each
+        view labelled and with a 10 cm scale bar; with ``text``, a band below the views (:func:`annotate`)
+        holds the caption and a legend of the markers shown (``labels``: the target's and the reached
+        marker's names there)."""
         mj = self._mj
+        markers = list(markers)
         self.data.qpos[:] = self.plant.data.qpos if qpos is None else qpos
         self._marker(self._target_geom, self._target_body, target)
         self._marker(self._reached_geom, self._reached_body, reached)
         mj.mj_forward(self.model, self.data)
         img = self.renderer.views(self.data, self.cameras, markers=markers)  # one scene, all cameras, one read-back
         self.frames += 1
+        legend = [(lab, rgba) for lab, rgba, shown in ((labels[0], TARGET_RGBA, target is not None),
+                                                        (labels[1], REACHED_RGBA, reached is not None)) if shown]
+        legend += list(dict.fromkeys((m.label, tuple(m.rgba)) for m in markers if m.label))
+        self.last_raw, self.last_legend = img, legend
         if self.on_frame is not None:
             self.on_frame()
-        return caption(img, text) if text else img
+        return annotate(img, self.views, legend if text else [], text)
 
     def close(self) -> None:
         self.renderer.close()
@@ -95,12 +110,57 @@ class SceneView:
         self.close()
 
 
-def caption(img: NDArray[np.uint8], text: str) -> NDArray[np.uint8]:
-    """Write ``text`` in the top-left corner (Pillow, which imageio depends on)."""
+def _font(size: int):  # noqa: ANN202 - a PIL font: Pillow's scalable default, its bitmap font without FreeType
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.load_default(size=size)
+    except (TypeError, ValueError, OSError):
+        return ImageFont.load_default()
+
+
+def _rgb(rgba: Sequence[float], background: float = 250.0) -> tuple[int, int, int]:
+    """An RGBA colour [0, 1] as 8-bit RGB over the band's background (see-through markers look see-through)."""
+    a = float(rgba[3]) if len(rgba) > 3 else 1.0
+    return tuple(int(round(255 * c * a + background * (1 - a))) for c in rgba[:3])  # type: ignore[return-value]
+
+
+def annotate(img: NDArray[np.uint8], views: Sequence[CameraView], legend: Sequence[tuple[str, Sequence[float]]] = (),
+             text: str = "") -> NDArray[np.uint8]:
+    """Label each view ('side view: x1 right, x3 up') and draw a 10 cm scale bar in it; with ``text`` or a
+    ``legend``, add a band of two lines below the views: the caption, then the legend. The band's height
+    depends only on the frame's, so every frame of a video has the same size (a multiple of 8 px, the
+    video codec's blocks, when the views' is)."""
     from PIL import Image, ImageDraw
 
-    im = Image.fromarray(img)
+    h, total_w = img.shape[:2]
+    w = total_w // max(1, len(views))
+    size = max(9, round(h / 24))
+    font = _font(size)
+    line = size + 8
+    band = 8 * -(-(2 * line + 6) // 8) if (text or legend) else 0
+    im = Image.new("RGB", (total_w, h + band), (250, 250, 250))
+    im.paste(Image.fromarray(img), (0, 0))
     draw = ImageDraw.Draw(im)
-    draw.rectangle((0, 0, min(img.shape[1], 8 + 6 * len(text)), 14), fill=(0, 0, 0))
-    draw.text((4, 2), text, fill=(255, 255, 255))
+    for k, v in enumerate(views):
+        x0 = k * w
+        right, up = v.axis_names()
+        label = f"{VIEW_NAMES.get(v.name, v.name)}: {right} right, {up} up"
+        draw.rectangle((x0, 0, x0 + font.getlength(label) + 10, line), fill=(255, 255, 255))
+        draw.text((x0 + 5, 3), label, fill=(20, 20, 20), font=font)
+        bar = SCALE_M * v.px_per_m
+        bx, by = x0 + 10, h - 10
+        draw.rectangle((bx - 4, by - size - 10, bx + max(bar, font.getlength("10 cm")) + 4, by + 5), fill=(255, 255, 255))
+        draw.rectangle((bx, by - 2, bx + bar, by + 2), fill=(20, 20, 20))
+        draw.text((bx, by - size - 7), "10 cm" if v.orthographic else "10 cm at the origin", fill=(20, 20, 20), font=font)
+        if k:
+            draw.line((x0, 0, x0, h), fill=(255, 255, 255), width=2)
+    if band:
+        y = h + (band - 2 * line) // 2 + 2
+        draw.text((8, y), text, fill=(20, 20, 20), font=font)
+        x, y = 8, y + line
+        for lab, rgba in legend:
+            draw.ellipse((x, y + 1, x + size, y + 1 + size), fill=_rgb(rgba), outline=(20, 20, 20))
+            draw.text((x + size + 4, y), lab, fill=(20, 20, 20), font=font)
+            x += font.getlength(lab) + size + 16
     return np.asarray(im)

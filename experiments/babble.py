@@ -407,14 +407,12 @@ def _run_trials(config: TrialConfig, plant_factory: PlantFactory | None, out: Pa
         doc = {"trials": [r.to_json() for r in results], "summary": summarise(results), "unreachable_targets": reach}
         atomic_write_json(out / "results.json", doc)
         atomic_write_text(out / "table.txt", table(results) + "\n")
+        from bha.experiments.babble_plots import plot_run
         from bha.experiments.babble_report import report_md
+        from bha.experiments.report_html import write_reports
 
-        atomic_write_text(out / "report.md", report_md(out, table(results)))
-        from bha.experiments.babble_plots import plot_curves, plot_histograms, plot_samples
-
-        plot_curves(results, out / "curves.png")
-        plot_histograms(results, out / "histograms.png")
-        plot_samples(results[0], target_grid(grid), out / "samples.png")
+        figures = plot_run(results, config, target_grid(grid), out)
+        write_reports(out, report_md(out, table(results), [Path(f).name for f in figures]))
     return results, grid
 
 

@@ -42,6 +42,23 @@ def learner_label(babbling: dict[str, Any]) -> str:
     return ", ".join(parts)
 
 
+def learner_name(babbling: dict[str, Any]) -> str:
+    """The learner for a title or a legend: "paper's learner (LLM, Table II)", "RLS β 0.97, average 10 %, range-aware"."""
+    label = learner_label(babbling)
+    if label == "llm":
+        return "paper's learner (LLM, Table II)"
+    words = {"llm": "LLM", "rls": "RLS", "beta": "\u03b2", "eta": "\u03b7", "w <=": "w \u2264"}
+    parts = []
+    for part in label.split(", "):
+        head, _, value = part.rpartition(" ")
+        if head == "average":
+            part = f"average over the last {float(value) * 100:g} %"
+        for k, v in words.items():
+            part = part.replace(k, v) if part.startswith(k) or f" {k}" in part else part
+        parts.append(part)
+    return ", ".join(parts)
+
+
 HEADER = ["run", "learner", *(f"mean @ {c // 1000}k" for c in COLUMNS), "held-out inside", "inside + fb", "held-out outside",
           "outside + fb", "X* + fb (α 0.02)", "C before / after fb"]
 
@@ -72,8 +89,8 @@ def comparison_table(dirs: list[Path]) -> str:
     return "\n".join(lines) + "\n\n(cm, mean ± std over seeds; fb = the Sec. IV-C feedback protocol, alpha 0.02)"
 
 
-def report_md(folder: Path, per_trial: str) -> str:
-    """report.md of one `bha babble` run: its comparison row and the per-trial table."""
+def report_md(folder: Path, per_trial: str, figures: list[str] = ()) -> str:
+    """report.md of one `bha babble` run: its comparison row, the per-trial table and its ``figures`` (file names)."""
     config = json.loads((Path(folder) / "config.json").read_text())
     return "\n".join([
         f"# bha babble: {config['plant']} plant, {config['trials']} trial(s) of {config['samples']} samples, seeds "
@@ -82,7 +99,7 @@ def report_md(folder: Path, per_trial: str) -> str:
         f"Targets: {config.get('targets', '')}. Evaluations every {config['eval_every']} samples"
         + (f" and at {', '.join(str(t) for t in config.get('eval_at', []))}" if config.get("eval_at") else "") + ".",
         "",
-        "## Comparison row (`python -m studies.compare DIR ...` puts runs side by side)",
+        "## Comparison row (`bha report DIR1 DIR2 ...` puts runs side by side)",
         "",
         comparison_table([Path(folder)]),
         "",
@@ -92,4 +109,5 @@ def report_md(folder: Path, per_trial: str) -> str:
         per_trial,
         "```",
         "",
+        *(["## Figures", "", *(f"![{Path(f).stem}]({f})\n" for f in figures)] if figures else []),
     ])

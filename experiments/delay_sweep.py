@@ -1,4 +1,4 @@
-"""Learner testing under realistic delays (issue #5 item 4): sample rate x valve speed on the twin.
+"""Learner testing under realistic delays: sample rate x valve speed on the twin.
 
 A preset of the generic sweep (bha.experiments.sweep.run_sweep; ``bha sweep delays``): each setting is one
 goal-babbling run (``bha.experiments.babble.babble_trial``, Table II learner, same seed and grid for all) on
@@ -119,6 +119,7 @@ def summary(rate_hz: float, valve_slowdown: float, runs: list[dict[str, Any]]) -
         mean, median = np.array([r["mean_m"] for r in ok]), np.array([r["median_m"] for r in ok])  # (trials, evaluations)
         samples = list(ok[0]["samples"])
         row.update({
+            "trials": len(ok),
             "samples": samples,
             "robot_time_s": [s / rate_hz for s in samples],
             "mean_m": mean.mean(axis=0).tolist(),
@@ -177,6 +178,9 @@ def run_delay_sweep(
         atomic_write_text(out / "table.md", sweep_table(done) + "\n")
         if done:
             plot_sweep(done, out)
+        from bha.experiments.report_html import write_html
+
+        write_html(out)  # the generic sweep's page, now with this preset's figures
     return rows
 
 
@@ -195,47 +199,43 @@ def sweep_table(rows: list[dict[str, Any]]) -> str:
     return markdown_table(header, body)
 
 
-def plot_sweep(rows: list[dict[str, Any]], out: Path) -> None:
-    """final_vs_rate.png (final mean E^X vs rate, one line per valve speed) and curves.png (per setting)."""
-    import matplotlib
+def plot_sweep(rows: list[dict[str, Any]], out: Path, learner: str = "paper's learner (LLM, Table II)") -> None:
+    """final_vs_rate.png (final mean E^X vs rate, one line per valve speed, ± 1 std over the trials) and
+    curves.png (mean E^X per setting against samples and against robot time)."""
+    from bha.experiments import plots as P
+    from bha.experiments.babble_plots import PAPER_FINAL_MEAN_CM
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    run = P.run_name(out)
     slowdowns = sorted({r["valve_slowdown"] for r in rows})
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    for k_v in slowdowns:
+    fig, ax = P.figure(1, title=P.run_title(f"Learning under delays: final error after {P.plain(rows[0]['samples'][-1])} samples",
+                                            "twin", learner, run), panel=(6.2, 4.2))
+    ax = ax[0, 0]
+    for k, k_v in enumerate(slowdowns):
         rr = sorted((r for r in rows if r["valve_slowdown"] == k_v), key=lambda r: r["rate_hz"])
-        ax.plot([r["rate_hz"] for r in rr], [r["final_mean_m"] * 100 for r in rr], "-o", label=f"valves {k_v:g}x slower")
-    ax.set_xscale("log")
+        std = [100 * r.get("final_mean_std_m", 0.0) for r in rr]
+        ax.errorbar([r["rate_hz"] for r in rr], [r["final_mean_m"] * 100 for r in rr], yerr=std, marker="o", capsize=3,
+                    color=P.colour(k), label=f"valves {k_v:g}x slower (\u00b1 1 std over {rr[0]['trials']} trials)")
+    P.reference(ax, PAPER_FINAL_MEAN_CM, f"paper: {PAPER_FINAL_MEAN_CM} cm at 5 Hz, T = 90 000")
     ax.set_xlabel("sample rate [Hz]")
-    ax.set_ylabel(f"final mean $E^X$ [cm] after {rows[0]['samples'][-1]} samples")
-    ax.set_title("Twin: learning under delays")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "final_vs_rate.png", dpi=110)
-    plt.close(fig)
+    P.plain_ticks(ax, "x", log=True)
+    P.error_axis(ax, "final mean $E^X$ [cm]")
+    P.legend(ax)
+    P.save(fig, out, "final_vs_rate.png")
 
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
-    cmap = plt.get_cmap("viridis")
+    fig, axes = P.figure(2, title=P.run_title("Learning under delays: mean error on X*", "twin", learner, run), panel=(6.0, 4.2), sharey=True)
     rates = sorted({r["rate_hz"] for r in rows})
     styles = ["-", "--", ":", "-."]
     for r in rows:
-        c = cmap(rates.index(r["rate_hz"]) / max(1, len(rates) - 1))
+        c = P.colour(rates.index(r["rate_hz"]))
         ls = styles[slowdowns.index(r["valve_slowdown"]) % len(styles)]
-        lab = f"{r['rate_hz']:g} Hz, valves {r['valve_slowdown']:g}x"
-        axes[0].plot(r["samples"], np.array(r["mean_m"]) * 100, ls, color=c, marker="o", ms=3, label=lab)
-        axes[1].plot(np.array(r["robot_time_s"]) / 60, np.array(r["mean_m"]) * 100, ls, color=c, marker="o", ms=3, label=lab)
-    axes[0].set_xlabel("samples t")
-    axes[1].set_xlabel("robot time [min]")
-    for a in axes:
-        a.set_yscale("log")
-        a.set_ylabel("mean $E^X$ [cm]")
-        a.grid(True, which="both", alpha=0.3)
-    axes[0].set_title("learning curve per sample")
-    axes[1].set_title("learning curve per robot time")
-    axes[1].legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    fig.savefig(out / "curves.png", dpi=110)
-    plt.close(fig)
+        lab = f"{r['rate_hz']:g} Hz, valves {r['valve_slowdown']:g}x slower"
+        P.curve(axes[0, 0], r["samples"], np.array(r["mean_m"]) * 100, label=lab, color=c, linestyle=ls)
+        P.curve(axes[0, 1], np.array(r["robot_time_s"]) / 60, np.array(r["mean_m"]) * 100, label=lab, color=c, linestyle=ls)
+    P.samples_axis(axes[0, 0])
+    axes[0, 1].set_xlabel("robot time [min]")
+    P.plain_ticks(axes[0, 1], "x")
+    for a, t in zip(axes[0], ("per sample", "per robot time")):
+        P.error_axis(a, "mean $E^X$ [cm]")
+        a.set_title(t, fontsize=9)
+        P.legend(a, ncol=2 if len(rows) > 4 else 1)
+    P.save(fig, out, "curves.png")

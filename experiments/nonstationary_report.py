@@ -14,7 +14,7 @@ import numpy as np
 
 from bha.experiments.engine.run_folder import config_part
 from bha.experiments.nonstationary import PLANTS, TITLES, NonstationaryConfig
-from bha.io import atomic_savez, atomic_write_json, atomic_write_text
+from bha.io import atomic_savez, atomic_write_json
 from bha.learning.goal_babbling import BabblingConfig
 from bha.learning.workspace import GridSpec
 
@@ -76,31 +76,30 @@ def summary(config: NonstationaryConfig, trials: list[dict]) -> dict[str, Any]:
 
 # ---- outputs ---------------------------------------------------------------------------------------------
 def plot(config: NonstationaryConfig, trials: list[dict], path: Path) -> None:
-    """Fig. 10/11 style: mean, median, max of E^X over the targets vs t, learning on vs off."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """Fig. 10/11 style: mean, median, max of E^X over the targets vs t, learning on vs off (mean over
+    the trials with a ± 1 std band), the onset T_s marked; shared axes."""
+    from bha.experiments import plots as P
+    from bha.experiments.babble_report import learner_name
 
     s = np.array(trials[0]["samples"])
-    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8), sharex=True)
-    for a, key in zip(ax, ("mean", "median", "max")):
-        for branch, colour in (("on", "tab:blue"), ("off", "tab:red")):
-            v = np.array([t[branch][key] for t in trials]) * 100
-            for row in v:
-                a.plot(s, row, "-", color=colour, alpha=0.25, lw=0.8)
-            a.plot(s, v.mean(axis=0), "-o", ms=3, color=colour, label=f"learning {branch}")
-        a.axvline(config.onset, color="k", ls=":", lw=0.8)
-        a.set_yscale("log")
-        a.set_xlabel("samples t")
-        a.set_ylabel(("(1/gamma) " if config.experiment == "fig11" else "") + f"{key} E^X [cm]")
-        a.set_title(f"{key} over the K targets")
-        a.grid(True, which="both", alpha=0.3)
-    ax[0].legend(fontsize=8)
-    fig.suptitle(f"{TITLES[config.experiment]} -- {config.plant} plant, {len(trials)} trial(s)", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    title = P.run_title(TITLES[config.experiment], config.plant, learner_name(asdict(config.babbling)), P.run_name(path.parent))
+    fig, ax = P.figure(3, title=title, panel=(4.4, 3.8), sharex=True, sharey=True)
+    scaled = "(1/γ) " if config.experiment == "fig11" else ""
+    for a, key in zip(ax[0], ("mean", "median", "max")):
+        for branch, colour in (("on", P.BLUE), ("off", P.VERMILLION)):
+            v = np.array([t[branch][key] for t in trials], dtype=float) * 100
+            label = f"learning {branch}" + (f" (mean of {len(v)} trials)" if len(v) > 1 else "")
+            P.curve(a, s, v.mean(axis=0), label=label, color=colour)
+            if len(v) > 1:
+                P.band(a, s, v.mean(axis=0), v.std(axis=0), n=len(v), color=colour, what="trials", label=branch == "on")
+        P.reference(a, config.onset, f"onset T_s = {P.plain(config.onset)}", vertical=True)
+        if config.experiment == "fig10b" and key == "mean":
+            a.axhspan(8.0, 10.0, color=P.VERMILLION, alpha=0.08, label="paper: learning off at T, 8-10 cm")
+        a.set_title(f"{key} over the K targets", fontsize=9)
+        P.samples_axis(a)
+        P.error_axis(a, f"{scaled}{key} $E^X$ [cm]")
+        P.legend(a)
+    P.save(fig, path.parent, path.name)
 
 
 def claims_table(rows: dict[str, list[Claim]]) -> str:
@@ -140,8 +139,10 @@ def write_results(config: NonstationaryConfig, trials: list[dict], grid: GridSpe
         "trials": [{k: v for k, v in t.items() if k not in ("on", "off")} | {b: {k: v for k, v in t[b].items() if k != "errors"} for b in ("on", "off")} for t in trials],
     }
     atomic_write_json(out / "metrics.json", metrics)
+    from bha.experiments.report_html import write_reports
+
     plot(config, trials, out / f"{config.experiment}.png")
-    atomic_write_text(out / "report.md", report_md(config.experiment, {config.plant: (config, trials)}))
+    write_reports(out, report_md(config.experiment, {config.plant: (config, trials)}))
     return metrics
 
 
@@ -218,9 +219,11 @@ def combine_reports(out: Path) -> str:
     experiments = {c.experiment for c, _ in runs.values()}
     if len(experiments) != 1:
         raise ValueError(f"out: mixed experiments {sorted(experiments)} under {out}")
+    from bha.experiments.report_html import write_reports
+
     text = report_md(experiments.pop(), runs, nested=True)
-    atomic_write_text(out / "report.md", text)
     atomic_write_json(out / "metrics.json", {p: {"summary": summary(c, t), "claims": [asdict(k) for k in claims(c, t)]} for p, (c, t) in runs.items()})
+    write_reports(out, text)
     return text
 
 

@@ -12,7 +12,7 @@ from typing import Any, Callable
 from bha.experiments.nonstationary import EXPERIMENTS, PLANTS, NonstationaryConfig, default_grid, nonstationary_trial, run_inputs
 from bha.experiments.nonstationary_report import claims, report_md, summary, write_results
 from bha.experiments.engine.run_folder import run_lock, write_run_config
-from bha.io import atomic_write_json, atomic_write_text
+from bha.io import atomic_write_json
 from bha.learning.workspace import GridSpec
 
 
@@ -144,8 +144,10 @@ def _run_named(run: NonstationaryRun, progress: Any) -> dict[str, Any]:
                 trials, m = run_experiment(cfg, out=run.out / cfg.plant, grid=grid, progress=False)
         runs[cfg.plant] = (cfg, trials)
         metrics[cfg.plant] = {"summary": summary(cfg, trials), "claims": m["claims"] if m else [asdict(c) for c in claims(cfg, trials)]}
-    atomic_write_text(run.out / "report.md", report_md(run.name, runs, nested=True))
+    from bha.experiments.report_html import write_reports
+
     atomic_write_json(run.out / "metrics.json", metrics)
+    write_reports(run.out, report_md(run.name, runs, nested=True))
     return metrics
 
 

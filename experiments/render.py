@@ -2,16 +2,18 @@
 
 Four kinds, each a plain function with a :class:`RenderConfig`:
 
-- ``babble``   goal babbling (Sec. III) on the twin: the trunk, the current target psi*_t (red), the
-               reached effector x_t (blue) and a trail of recent effector positions (green);
-- ``grid``     the evaluation on the K = 120 targets (Sec. IV-A): targets red, reached points blue,
-               as Fig. 7 (right), one frame per target at the end of its hold (:func:`film_evaluation`
-               films any evaluation as it runs); also a png with the 3-D grids;
+- ``babble``   goal babbling (Sec. III) on the twin: the trunk, the current target psi*_t (vermillion),
+               the reached effector x_t (blue) and a trail of recent effector positions (green);
+- ``grid``     the evaluation on the K = 120 targets (Sec. IV-A): targets vermillion, reached points
+               blue, as Fig. 7 (right), one frame per target at the end of its hold
+               (:func:`film_evaluation` films any evaluation as it runs); also grid_3d.png, the 3-D grids;
 - ``feedback`` Cartesian feedback control (Sec. IV-C, 5 s feedforward + 15 s loop) on a few targets;
 - ``posture``  a posture command being settled by the length controller (up to 20 s, Sec. II-A).
 
 Frames show the ``side`` and ``top`` cameras of ``models/scene.xml`` side by side, drawn from one
-scene in one pass; a frame is taken every ``every``-th sample (0.2 s of simulated time each). The
+scene in one pass, each view labelled with a 10 cm scale bar, the caption and a legend in a band below
+(bha.twin.scene_view); a frame is taken every ``every``-th sample (0.2 s of simulated time each). Each
+video's last frame is also written as a still, ``KIND.png``, on axes in cm (bha.experiments.stills). The
 scene is a separate MjModel loaded from scene.xml; each frame copies the twin's joint positions into
 it (the default twin model only: another model variant has another nq and is refused). Without
 ``--learner`` the grid and feedback videos first babble ``pretrain`` samples (not rendered) to get an
@@ -35,9 +37,9 @@ from typing import Any, Callable, Iterable
 import numpy as np
 from numpy.typing import NDArray
 
-from bha.twin.rendering import REACHED_RGBA, TARGET_RGBA, TRAIL_RGBA, Marker, write_video
+from bha.twin.rendering import MARKER_RADIUS, REACHED_RGBA, TARGET_RGBA, TRAIL_RGBA, Marker, write_video
 from bha.twin.scene_view import SceneView
-from bha.experiments.engine.results import save_figure
+from bha.experiments import plots as P
 
 KINDS = ("babble", "grid", "feedback", "posture")
 
@@ -96,7 +98,25 @@ class RenderConfig:
 
 
 def _trail(points: Iterable[NDArray[np.float64]]) -> list[Marker]:
-    return [Marker(p, TRAIL_RGBA, 0.005) for p in points]
+    return [Marker(p, TRAIL_RGBA, MARKER_RADIUS["trail"], "recent x") for p in points]
+
+
+def _grid_markers(X: NDArray[np.float64], reached: Iterable[NDArray[np.float64]] = (), faint: bool = False) -> list[Marker]:
+    """The targets X* (faint: see-through, behind what moves) and reached points as markers."""
+    rgba = (*TARGET_RGBA[:3], 0.35) if faint else TARGET_RGBA
+    return ([Marker(x, rgba, MARKER_RADIUS["grid"], "targets X*") for x in X]
+            + [Marker(x, REACHED_RGBA, MARKER_RADIUS["grid"], "reached x") for x in reached])
+
+
+def learner_text(config: "RenderConfig") -> str:
+    """Which learner a video shows: its file, or the paper's learner babbled from scratch."""
+    if config.learner is not None:
+        return f"learner {Path(config.learner).name}"
+    if config.kind == "posture":
+        return "no learner (random postures, length controller)"
+    if config.kind == "babble":
+        return "paper's learner (LLM, Table II) from scratch"
+    return f"paper's learner (LLM, Table II) after {config.pretrain} samples"
 
 
 class _RecordingPlant:
@@ -169,19 +189,15 @@ def _learner(config: RenderConfig, plant: Any, targets: NDArray[np.float64]):  #
     return babbler.llm
 
 
-def _finish(frames: list[NDArray[np.uint8]], out: Path, name: str, fps: float, info: dict[str, Any]) -> dict[str, Any]:
-    """Write the video and its last frame (a still: ``name``.png) atomically."""
-    import io as _io
-
-    from PIL import Image
-
-    from bha.io import atomic_write_bytes
+def _finish(frames: list[NDArray[np.uint8]], view: SceneView, out: Path, name: str, fps: float, info: dict[str, Any],
+            learner: str) -> dict[str, Any]:
+    """Write the video and its still (``name``.png: the last frame on cm axes, bha.experiments.stills) atomically."""
+    from bha.experiments.stills import caption_of, plot_still
 
     path = write_video(out / f"{name}.mp4", frames, fps=fps)
-    buf = _io.BytesIO()
-    Image.fromarray(frames[-1]).save(buf, format="PNG", optimize=True)
-    png = atomic_write_bytes(out / f"{name}.png", buf.getvalue())
-    info.update(video=str(path), still=str(png), frames=len(frames), frame_std=float(np.mean([f.std() for f in frames])))
+    info.update(video=str(path), frames=len(frames), frame_std=float(np.mean([f.std() for f in frames])))
+    title = P.run_title(f"{name.capitalize()} video, last frame", "twin", learner, P.run_name(out))
+    info["still"] = plot_still(view, caption_of(info), title, out, f"{name}.png")
     return info
 
 
@@ -201,7 +217,7 @@ def render_babble(config: RenderConfig, out: Path, plant: Any | None = None, on_
         babbler.llm = LocalLinearMap.load(config.learner)
     trail: deque[NDArray[np.float64]] = deque(maxlen=max(1, config.trail))
     frames = []
-    grid_markers = [Marker(x, (0.85, 0.1, 0.1, 0.35), 0.004) for x in X]
+    grid_markers = _grid_markers(X, faint=True)
     with SceneView(plant, config.width, config.height, config.cameras, on_frame) as view:
         for t in range(config.samples):
             obs = babbler.step()
@@ -210,8 +226,10 @@ def render_babble(config: RenderConfig, out: Path, plant: Any | None = None, on_
                 ex = babbler.exploration
                 target = psi_inverse(ex.psi_star) if ex.mode == GOAL and ex.psi_star is not None else None
                 text = f"goal babbling  t={babbler.t}  {plant.time:.1f} s  prototypes {babbler.llm.size}" + ("" if target is not None else "  (go home)")
-                frames.append(view.frame(target, obs.x, grid_markers + (_trail(trail) if config.trail else []), text))
-    return _finish(frames, out, "babble", config.fps, {"kind": "babble", "samples": config.samples, "prototypes": int(babbler.llm.size), "wall_s": time.perf_counter() - t0})
+                frames.append(view.frame(target, obs.x, grid_markers + (_trail(trail) if config.trail else []), text,
+                                         labels=("current target", "palm x_t")))
+    return _finish(frames, view, out, "babble", config.fps, {"kind": "babble", "samples": config.samples, "prototypes": int(babbler.llm.size),
+                                                              "wall_s": time.perf_counter() - t0}, learner_text(config))
 
 
 def render_grid(config: RenderConfig, out: Path, plant: Any | None = None, on_frame: Callable[[], None] | None = None) -> dict[str, Any]:
@@ -222,7 +240,7 @@ def render_grid(config: RenderConfig, out: Path, plant: Any | None = None, on_fr
     plant = plant or _twin(config.seed)
     X = target_grid(_grid(config))
     learner = _learner(config, plant, X)
-    _, info = film_evaluation(learner, plant, X[: config.max_targets or len(X)], config, out, on_frame)
+    _, info = film_evaluation(learner, plant, X[: config.max_targets or len(X)], config, out, on_frame, learner_text(config))
     info["wall_s"] = time.perf_counter() - t0
     return info
 
@@ -242,7 +260,7 @@ class _FilmedHolds:
 
     def _film(self, x: NDArray[np.float64], qpos: NDArray[np.float64] | None = None) -> None:
         k, X = len(self.reached), self._X
-        done = [Marker(p, TARGET_RGBA, 0.007) for p in X] + [Marker(p, REACHED_RGBA, 0.007) for p in self.reached]
+        done = _grid_markers(X, self.reached)
         e = float(np.linalg.norm(x - X[k]))
         self.frames.append(self._view.frame(X[k], x, done, f"evaluation target {k + 1}/{len(X)}  error {e * 100:.1f} cm", qpos=qpos))
         self.reached.append(np.asarray(x, dtype=np.float64))
@@ -267,24 +285,26 @@ class _FilmedHolds:
 
 
 def film_evaluation(learner: Any, plant: Any, X: NDArray[np.float64], config: RenderConfig, out: Path,
-                    on_frame: Callable[[], None] | None = None):  # noqa: ANN201 - (Reached, info)
+                    on_frame: Callable[[], None] | None = None, who: str = "the evaluated learner"):  # noqa: ANN201 - (Reached, info)
     """``bha.learning.evaluation.evaluate(learner, plant, X)`` filmed as it runs: grid.mp4 (a frame per target at
-    the end of its hold, then the whole grid for a second) and grid.png (3-D, Fig. 7 right).
+    the end of its hold, then the whole grid for a second), its still grid.png and grid_3d.png (Fig. 7
+    right); ``who`` names the learner in the figures' titles.
 
     Returns the evaluation's Reached and the video's info.
     """
+    from bha.experiments.babble_plots import plot_grid_3d
+
     from bha.learning.evaluation import evaluate
 
     with SceneView(plant, config.width, config.height, config.cameras, on_frame) as view:
         film = _FilmedHolds(plant, view, X)
         r = evaluate(learner, film, X, seconds=config.settle_s)
-        done = [Marker(x, TARGET_RGBA, 0.007) for x in X] + [Marker(x, REACHED_RGBA, 0.007) for x in r.x]
-        frames = film.frames + [view.frame(None, None, done, "targets red, reached blue")] * max(1, int(config.grid_fps))
-    err = np.linalg.norm(r.x - X, axis=1)
-    png = plot_grid_3d(X, r.x, Path(out) / "grid.png", title=f"grid evaluation (mean {err.mean() * 100:.2f} cm)")
-    return r, _finish(frames, Path(out), "grid", config.grid_fps, {
-        "kind": "grid", "targets": len(X), "mean_m": float(err.mean()), "median_m": float(np.median(err)), "png": str(png),
-    })
+        err = np.linalg.norm(r.x - X, axis=1)
+        frames = film.frames + [view.frame(None, None, _grid_markers(X, r.x), f"all {len(X)} targets: mean error {err.mean() * 100:.2f} cm")] * max(1, int(config.grid_fps))
+    png = plot_grid_3d(X, r.x, P.run_title("Evaluation on the targets", "twin", who, P.run_name(out)), Path(out), "grid_3d.png")
+    return r, _finish(frames, view, Path(out), "grid", config.grid_fps, {
+        "kind": "grid", "targets": len(X), "mean_m": float(err.mean()), "median_m": float(np.median(err)), "png": png,
+    }, who)
 
 
 def render_feedback(config: RenderConfig, out: Path, plant: Any | None = None, on_frame: Callable[[], None] | None = None) -> dict[str, Any]:
@@ -309,7 +329,8 @@ def render_feedback(config: RenderConfig, out: Path, plant: Any | None = None, o
             if state["i"] % config.every == 0:
                 e = float(np.linalg.norm(obs.x - state["target"]))
                 phase = "feedforward" if state["i"] * plant.sample_period < fb.feedforward_s else f"feedback alpha={fb.alpha:g}"
-                frames.append(view.frame(state["target"], obs.x, _trail(state["trail"]), f"target {state['k'] + 1}/{len(pick)}  {phase}  error {e * 100:.1f} cm"))
+                frames.append(view.frame(state["target"], obs.x, _trail(state["trail"]), f"target {state['k'] + 1}/{len(pick)}  {phase}  error {e * 100:.1f} cm",
+                                         labels=("target x*", "palm x")))
             state["i"] += 1
 
         rec = _RecordingPlant(plant, on_sample)
@@ -323,7 +344,8 @@ def render_feedback(config: RenderConfig, out: Path, plant: Any | None = None, o
                 "feedback_error_m": float(np.linalg.norm(r.reached.x[0] - X[idx])),
                 "diverged": bool(r.diverged[0]),
             })
-    return _finish(frames, out, "feedback", config.fps, {"kind": "feedback", "targets": results, "wall_s": time.perf_counter() - t0})
+    return _finish(frames, view, out, "feedback", config.fps, {"kind": "feedback", "targets": results, "wall_s": time.perf_counter() - t0},
+                   learner_text(config))
 
 
 def render_posture(config: RenderConfig, out: Path, plant: Any | None = None, on_frame: Callable[[], None] | None = None) -> dict[str, Any]:
@@ -346,9 +368,11 @@ def render_posture(config: RenderConfig, out: Path, plant: Any | None = None, on
                 trail.append(np.asarray(obs.x, dtype=np.float64))
                 if i % config.every == 0 or i == n - 1:
                     d = float(np.linalg.norm(obs.x - final))
-                    frames.append(view.frame(final, obs.x, _trail(trail), f"posture {p + 1}/{len(postures)}  t={(i + 1) * plant.sample_period:.1f} s  {d * 1000:.0f} mm from rest"))
+                    frames.append(view.frame(final, obs.x, _trail(trail), f"posture {p + 1}/{len(postures)}  t={(i + 1) * plant.sample_period:.1f} s  {d * 1000:.0f} mm from rest",
+                                             labels=(f"rest after {config.settle_s:g} s", "palm x")))
             finals.append(np.asarray(obs.x).tolist())
-    return _finish(frames, out, "posture", config.fps, {"kind": "posture", "postures": len(postures), "final_x_m": finals, "wall_s": time.perf_counter() - t0})
+    return _finish(frames, view, out, "posture", config.fps, {"kind": "posture", "postures": len(postures), "final_x_m": finals,
+                                                               "wall_s": time.perf_counter() - t0}, learner_text(config))
 
 
 RENDERERS: dict[str, Callable[..., dict[str, Any]]] = {
@@ -384,47 +408,6 @@ def prepare_gl() -> str:
     from bha.twin.rendering import select_gl_backend
 
     return select_gl_backend()
-
-
-# ---- plots ---------------------------------------------------------------------------------------------
-def _grid_lines(ax, X: NDArray[np.float64], color: str, label: str) -> None:  # noqa: ANN001
-    """Draw the 120-target grid (layer-major: (layer*4 + ring)*10 + azimuth) as rings and radial lines."""
-    n = len(X)
-    ax.scatter(X[:, 0] * 100, X[:, 1] * 100, X[:, 2] * 100, s=6, color=color, label=label)
-    if n != 120:
-        return
-    G = X.reshape(3, 4, 10, 3) * 100
-    for layer in range(3):
-        for ring in range(4):
-            ring_pts = np.concatenate([G[layer, ring], G[layer, ring, :1]])
-            ax.plot(ring_pts[:, 0], ring_pts[:, 1], ring_pts[:, 2], color=color, lw=0.5)
-        for az in range(10):
-            ax.plot(G[layer, :, az, 0], G[layer, :, az, 1], G[layer, :, az, 2], color=color, lw=0.5)
-
-
-def plot_grid_3d(targets: NDArray[np.float64], reached: NDArray[np.float64], path: Path, title: str = "", ax=None) -> Path:  # noqa: ANN001
-    """Fig. 7 (right) style: the target grid (red) and the reached points (blue) in 3-D [cm]."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    own = ax is None
-    if own:
-        fig = plt.figure(figsize=(5.5, 5))
-        ax = fig.add_subplot(projection="3d")
-    _grid_lines(ax, np.asarray(targets), "tab:red", "targets x*")
-    _grid_lines(ax, np.asarray(reached), "tab:blue", "reached x")
-    ax.set_xlabel("x1 [cm]")
-    ax.set_ylabel("x2 [cm]")
-    ax.set_zlabel("x3 [cm]")
-    ax.set_title(title, fontsize=9)
-    ax.view_init(elev=25, azim=-60)
-    ax.legend(fontsize=7)
-    path = Path(path)
-    if own:
-        save_figure(fig, path.parent, path.name)
-    return path
 
 
 # ---- CLI -----------------------------------------------------------------------------------------------

@@ -15,7 +15,7 @@ Names:
 Each run writes ``<out>/<name>/<run-id>/`` (``<run-id>``: ``--run-id``, default a time stamp): for sec2,
 sec4 and main config.json, arrays (.npz), metrics.json, plots (.png), videos (.mp4, twin only; skipped
 with the reason when no OpenGL backend works) and report.md (bha.experiments.reproduce_report): the
-paper beside every plant that was run and the issue's targets marked met / missed, with whether they
+paper beside every plant that was run and the paper targets marked met / missed, with whether they
 apply to the run's sample budget. The per-plant ``run_experiment`` folders (learners, curves,
 checkpoints, babble's own plots) are kept in ``<plant>/`` inside the run folder. An existing run
 folder is refused unless ``--overwrite`` (delete it first) or ``--resume`` (continue its trials from
@@ -295,7 +295,8 @@ def _reevaluate(plant_name: str, seed: int, learner_path: str, X: NDArray[np.flo
         from bha.experiments.render import film_evaluation
 
         t0 = time.perf_counter()
-        r, info = film_evaluation(g, plant, X, _render_config(config, "grid", seed=config.seed), film, on_frame=lambda: stage.units(FRAME_S))
+        r, info = film_evaluation(g, plant, X, _render_config(config, "grid", seed=config.seed), film, on_frame=lambda: stage.units(FRAME_S),
+                                  who=f"paper's learner (LLM, Table II) after {config.samples} samples, first trial")
         info["wall_s"] = time.perf_counter() - t0
         stage.log(f"video grid: {info['frames']} frames, filmed during the re-evaluation -> {info['video']}")
     else:
@@ -429,7 +430,9 @@ def _reproduce(config: ReproduceConfig, run: RunFolder, progress: RunProgress, r
         text, head, rows = report_sec4(config, metrics, run.path)
     metrics["header"], metrics["table"] = head, rows
     run.write_metrics(metrics)
-    report = run.write_report(text)
+    from bha.experiments.report_html import write_reports
+
+    report = write_reports(run.path, text)
     return {"experiment": config.experiment, "requested": config.requested, "folder": str(run.path), "report": str(report),
             "wall_s": metrics["wall_s"], "header": head, "table": rows, "targets": metrics.get("targets")}
 

@@ -31,7 +31,7 @@ PAPER_SEC2 = {
     "settle_max_s": 20.0,  # Sec. II-A
 }
 PAPER_SEC4 = {"initial_mean_m": 0.30, "angular_first_eval_m": 0.02, "angular_final_m": 0.013}  # Sec. IV-A text
-# Issue #5 targets: (label, metric key, comparison, threshold in metres or unitless)
+# The paper targets (from Table III and Sec. IV-C): (label, metric key, comparison, threshold in m or unitless)
 TARGETS: tuple[tuple[str, str, str, float], ...] = (
     ("final mean E^X", "ff_mean_m", "<=", 0.020),
     ("final median E^X", "ff_median_m", "<=", 0.015),
@@ -159,7 +159,7 @@ def _met(value: float | None, op: str, thr: float) -> str:
 
 
 def targets_table(config: Any, metrics: dict[str, Any]) -> list[dict[str, Any]]:
-    """The issue's targets on every plant run (mean over trials), met / missed, and whether they apply:
+    """The paper targets on every plant run (mean over trials), met / missed, and whether they apply:
     the paper's numbers are after T = 90 000 samples, so they are expected only with that budget."""
     applies = int(config.samples) >= PAPER_T and not config.quick
     out = []
@@ -240,7 +240,7 @@ def report_sec4(config: Any, m: dict[str, Any], run_path: Path) -> tuple[str, li
         "",
         *section("Errors [cm]", markdown_table(header(plants), dist)),
         *section("Failure correlation C (eq. 10, no unit)", markdown_table(header(plants), corrs)),
-        "## Targets (issue #5)",
+        "## Paper targets",
         "",
         f"The targets are the paper's values after T = {count(PAPER_T)} samples; "
         + (f"this run has T = {count(config.samples)}, so they are compared but not expected to be met." if not tg or not tg[0]["applies"]

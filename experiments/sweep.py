@@ -68,9 +68,19 @@ def run_sweep(runs: list, config_doc: dict[str, Any], names: list[str], out: Pat
         return _sweep_into(out, runs, doc, names, backend, workers, address, resume, bar, plant)
 
 
+def _title(name: str, trial: Any, plant: str, out: Path) -> str:
+    """A sweep plot's title: the parameter, the budget, the plant, the learner the sweep starts from, the run."""
+    from dataclasses import asdict
+
+    from bha.experiments import plots as P
+    from bha.experiments.babble_report import learner_name
+
+    return P.run_title(f"Final error against {name} after {P.plain(trial.samples)} samples", plant,
+                       f"base learner {learner_name(asdict(trial.babbling))}", P.run_name(out))
+
+
 def _sweep_into(out: Path, runs: list, doc: dict[str, Any], names: list[str], backend: str, workers: int | None, address: str | None,
                 resume: bool, bar: bool, plant: str) -> list[dict[str, Any]]:
-    from bha.io import atomic_write_text
     from bha.experiments import sweep_report as rep
     from bha.experiments.babble import target_set
     from bha.experiments.sweep_runs import execute
@@ -80,11 +90,12 @@ def _sweep_into(out: Path, runs: list, doc: dict[str, Any], names: list[str], ba
     rows = execute(runs, grid, out, backend=backend, workers=workers, address=address, resume=resume, bar=bar)
     swept = [n for n in names if len({repr(r["params"][n]) for r in rows}) > 1]
     seeds = sorted({r.seed for r in runs})
-    title = f"{plant} plant, {runs[0].trial.samples} samples, {len(seeds)} seed(s)"
-    plots = [rep.plot_parameter(out, rows, names, n, title) for n in swept]
+    plots = [rep.plot_parameter(out, rows, names, n, _title(n, runs[0].trial, plant, out)) for n in swept]
     rep.write_tables(out, doc, rows, names)
     info = {"plant": plant, "samples": runs[0].trial.samples, "seeds": seeds, "backend": backend}
-    atomic_write_text(out / "report.md", rep.report_md(info, rows, names, plots, time.perf_counter() - t0))
+    from bha.experiments.report_html import write_reports
+
+    write_reports(out, rep.report_md(info, rows, names, plots, time.perf_counter() - t0))
     return rows
 
 

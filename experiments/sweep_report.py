@@ -49,36 +49,35 @@ def write_tables(out: Path, config: Any, rows: list[dict[str, Any]], names: list
 
 
 def plot_parameter(out: Path, rows: list[dict[str, Any]], names: list[str], name: str, title: str = "") -> str:
-    """``out``/<name>.png; returns the file name."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from bha.experiments.engine.results import save_figure
+    """``out``/<name>.png: the final mean E^X against ``name``'s values (mean ± 1 std over the seeds), a line per
+    setting of the other swept parameters, the paper's final mean as a labelled line; returns the file name."""
+    from bha.experiments import plots as P
+    from bha.experiments.babble_plots import PAPER_FINAL_MEAN_CM
 
     others = [n for n in names if n != name]
     stats = by_setting(rows, names)
     values = list(dict.fromkeys(s["params"][name] for s in stats))
     numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
-    fig, ax = plt.subplots(figsize=(5.5, 4))
-    for key in dict.fromkeys(tuple(s["params"][n] for n in others) for s in stats):
+    fig, ax = P.figure(1, title=title or f"Sweep of {name}", panel=(6.0, 4.2))
+    ax = ax[0, 0]
+    for k, key in enumerate(dict.fromkeys(tuple(s["params"][n] for n in others) for s in stats)):
         line = [s for s in stats if tuple(s["params"][n] for n in others) == key and s["final_mean_m"] is not None]
         x = [s["params"][name] if numeric else values.index(s["params"][name]) for s in line]
         y = np.array([s["final_mean_m"] for s in line]) * 100
         e = np.array([s["final_mean_std_m"] for s in line]) * 100
-        lab = ", ".join(f"{n}={v}" for n, v in zip(others, key)) or None
-        ax.errorbar(x, y, yerr=e, marker="o", capsize=3, label=lab)
-    if not numeric:
+        seeds = max((len(s["seeds"]) for s in line), default=0)
+        lab = ", ".join(f"{n} = {v}" for n, v in zip(others, key)) or "final mean"
+        ax.errorbar(x, y, yerr=e, marker="o", capsize=3, color=P.colour(k), label=f"{lab} (\u00b1 1 std over {seeds} seeds)")
+    P.reference(ax, PAPER_FINAL_MEAN_CM, f"paper: {PAPER_FINAL_MEAN_CM} cm at T = 90 000 (Table III)")
+    if numeric:
+        P.plain_ticks(ax, "x")
+    else:
         ax.set_xticks(range(len(values)), [str(v) for v in values])
     ax.set_xlabel(name)
-    ax.set_ylabel("final mean $E^X$ [cm] (mean $\\pm$ std over seeds)")
-    ax.grid(True, alpha=0.3)
-    ax.set_title(title, fontsize=9)
-    if others:
-        ax.legend(fontsize=7)
+    P.error_axis(ax, "final mean $E^X$ [cm]", log=False)
+    P.legend(ax)
     file = f"{name}.png"
-    save_figure(fig, out, file)
+    P.save(fig, out, file)
     return file
 
 

@@ -89,8 +89,13 @@ def table1_drift(config: Table1DriftConfig = Table1DriftConfig(), out: Path | No
     }
     if out is not None:
         out = Path(out)
+        from bha.experiments.report_html import write_reports
+
         atomic_write_json(out / "table1_drift.json", res)
-        atomic_write_text(out / "report.md", table1_drift_md(res))
+        if (out / "config.json").is_file():  # a run folder (bha reproduce / nonstationary table1-drift): its page too
+            write_reports(out, table1_drift_md(res))
+        else:
+            atomic_write_text(out / "report.md", table1_drift_md(res))
     return res
 
 

@@ -1,4 +1,4 @@
-"""The twin's physics measured the way a soft-robotics engineer would (issue 9).
+"""The twin's physics measured the way a soft-robotics engineer would.
 
 ``PHYSICS[name](quick=..., seed=..., out=...)`` returns a JSON-able dict; with ``out`` (a directory) a
 png plot and the raw arrays (npz) are written there. ``bha validate NAME --plant twin --json`` calls these.
@@ -28,7 +28,7 @@ from bha.twin.pneumatics import ChamberState
 from bha.twin.twin import NoiseParams, TwinPlant
 from bha.twin.twin_params import MECHANISMS, ModelConfig
 from bha.twin.twin_ranges import relaxed_state
-from bha.experiments.engine.results import save_figure
+from bha.experiments import validation_plots as plots
 
 SEG3_B1 = 6  # index of segment 3 bellow 1 (Table I's first column)
 
@@ -87,16 +87,7 @@ def validate_rest(quick: bool = False, seed: int = 0, out: Path | None = None) -
         "max over postures of the largest per-axis peak-to-peak of the palm, sampled at 5 Hz",
     }
     if out is not None:
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(7, 3.5))
-        t = window[0] + 0.2 * np.arange(len(traces[0]))
-        for xs in traces:
-            ax.plot(t, (xs - xs[-1]) * 1e3)
-        ax.set_xlabel("time after the pressure change [s]")
-        ax.set_ylabel("palm - final [mm]")
-        ax.set_title(f"rest: palm peak-to-peak {max(p2p):.2g} mm")
-        result["plot"] = save_figure(fig, out, "twin_rest.png")
+        result["plot"] = plots.rest(window[0] + 0.2 * np.arange(len(traces[0])), traces, p2p, Path(out))
     return result
 
 
@@ -180,17 +171,7 @@ def validate_hysteresis(quick: bool = False, seed: int = 0, out: Path | None = N
         "closed loop from +-20 mm, 20 s hold, no noise" + (" (quick: 120 s instead of 600 s)" if quick else ""),
     }
     if out is not None:
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(6, 4.5))
-        for T in loops:
-            tr = loops[T]["trace"]
-            ax.plot(tr[:, 0], tr[:, 2] * 100, label=f"{T} s period: loop {loops[T]['width_mm']:.1f} mm")
-        ax.set_xlabel("commanded pressure, seg 3 bellow 1 [bar]")
-        ax.set_ylabel("measured length [cm]")
-        ax.legend(fontsize=8)
-        ax.set_title("hysteresis of the bellow (open loop)")
-        result["plot"] = save_figure(fig, out, "twin_hysteresis.png")
+        result["plot"] = plots.hysteresis(loops, Path(out))
     return result
 
 
@@ -303,19 +284,8 @@ def validate_dyn_vs_kin(quick: bool = False, seed: int = 0, out: Path | None = N
         "lengths q (20 s, noise-free); share_m = default at those lengths minus the variant",
     }
     if out is not None:
-        import matplotlib.pyplot as plt
-
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-        for e, lab in ((err, "gravity on"), (err_g, "gravity off")):
-            axes[0].plot(np.degrees(theta.sum(axis=1)), e * 1e3, ".", label=lab)
-            axes[1].plot(np.linalg.norm(x, axis=1) * 100, e * 1e3, ".", label=lab)
-        axes[0].set_xlabel("total bending (sum of segment angles, CC) [deg]")
-        axes[1].set_xlabel("reach |x| [cm]")
-        for a in axes:
-            a.set_ylabel("|x_twin - f_cc(q)| [mm]")
-            a.legend()
-        fig.suptitle(f"twin vs CC model: mean {err.mean() * 1e3:.1f} mm (robot vs CC: ca. 10 mm)")
-        result["plot"] = save_figure(fig, out, "twin_dyn_vs_kin.png")
+        result["plot"] = plots.dyn_vs_kin(np.degrees(theta.sum(axis=1)), np.linalg.norm(x, axis=1) * 100,
+                                          {"gravity on": err * 1e3, "gravity off": err_g * 1e3}, 10.0, Path(out))
         atomic_savez(Path(out) / "twin_dyn_vs_kin.npz", pressures=pressures, q=q, x=x, error=err, error_gravity_off=err_g)
     return result
 

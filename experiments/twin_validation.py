@@ -23,7 +23,7 @@ from bha.twin.kinematics import forward
 from bha.twin.twin import TwinPlant
 from bha.twin.twin_params import ModelConfig
 from bha.twin.twin_ranges import COMBOS, PAPER_TABLE1_SEG3, measure_table1
-from bha.experiments.engine.results import save_figure
+from bha.experiments import validation_plots as plots
 from bha.experiments.twin_physics import PHYSICS, equilibria, quiet_plant, random_pressures
 
 PAPER = {
@@ -70,21 +70,8 @@ def validate_table1(quick: bool = False, seed: int = 0, out: Path | None = None)
         "noise-free differenced cable readings",
     }
     if out is not None:
-        import matplotlib.pyplot as plt
-
-        fig, axes = plt.subplots(1, 3, figsize=(13, 3.6), sharey=True)
-        for s, ax in enumerate(axes):
-            L = np.array(table["segments"][s]["length_m"])
-            for i in range(3):
-                ax.plot(range(8), L[:, i] * 100, "o-", label=f"bellow {i + 1} twin")
-                if s == 2:
-                    ax.plot(idx, paper[:, i] * 100, "kx", ms=8, label="paper" if i == 0 else None)
-            ax.set_xticks(range(8), ["".join(map(str, r)) for r in rows], rotation=45)
-            ax.set_title(f"segment {s + 1}")
-            ax.set_xlabel("pressure combination (1 = p_max)")
-        axes[0].set_ylabel("length [cm]")
-        axes[2].legend(fontsize=7)
-        result["plot"] = save_figure(fig, out, "twin_table1.png")
+        lengths = np.array([seg["length_m"] for seg in table["segments"]])
+        result["plot"] = plots.table1(lengths, ["".join(map(str, r)) for r in rows], paper, idx, Path(out))
     return result
 
 
@@ -115,18 +102,9 @@ def validate_settling(quick: bool = False, seed: int = 0, out: Path | None = Non
         "hold) from then on; closed loop with sensor noise, 5 Hz sampling",
     }
     if out is not None:
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(8, 4))
         t = period * (1 + np.arange(len(traces[0])))
-        for k, tr in enumerate(traces[:4]):
-            ax.plot(t, np.linalg.norm(tr - tr[-10:].mean(axis=0), axis=1) * 1e3, label=f"step {k + 1}: {times[k]:.1f} s")
-        ax.axhline(1.0, color="k", ls="--")
-        ax.set_yscale("log")
-        ax.set_xlabel("time after the new target [s]")
-        ax.set_ylabel("|palm - final| [mm]")
-        ax.legend(fontsize=7)
-        result["plot"] = save_figure(fig, out, "twin_settling.png")
+        dev = [np.linalg.norm(tr - tr[-10:].mean(axis=0), axis=1) * 1e3 for tr in traces[:4]]
+        result["plot"] = plots.settling(t, dev, times, Path(out))
     return result
 
 
@@ -152,16 +130,7 @@ def validate_repeatability(quick: bool = False, seed: int = 0, out: Path | None 
         "per_posture_D_m": dist.mean(axis=0).round(6).tolist(),
     }
     if out is not None:
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(5, 5))
-        for p in range(P):
-            ax.plot(xs[:, p, 0] * 100, xs[:, p, 1] * 100, ".", ms=4)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x1 [cm]")
-        ax.set_ylabel("x2 [cm]")
-        ax.set_title(f"repeatability D = {D * 1e3:.1f} mm (paper 4.7 mm)")
-        result["plot"] = save_figure(fig, out, "twin_repeatability.png")
+        result["plot"] = plots.repeatability(xs, D, PAPER["D_m"], Path(out))
     return result
 
 
@@ -185,15 +154,7 @@ def validate_fig3(quick: bool = False, seed: int = 0, out: Path | None = None) -
         "cc_std_cm": (forward(qs).std(axis=0) * 100).tolist(),
     }
     if out is not None:
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(6, 4))
-        ax.plot(xs[:, 0] * 100, xs[:, 2] * 100, "b.", ms=4)
-        ax.set_xlabel("x1 [cm]")
-        ax.set_ylabel("x3 [cm]")
-        ax.set_aspect("equal")
-        ax.set_title("effector for q ~ N(0.225 m, 5 mm) (cf. paper Fig. 3)")
-        result["plot"] = save_figure(fig, out, "twin_fig3.png")
+        result["plot"] = plots.fig3(xs, PAPER["fig3_std_cm"], "twin", Path(out), "twin_fig3.png")
     return result
 
 

@@ -40,26 +40,10 @@ def cc_fig3(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict
         "calibrated_effector_offset_m": round(calibrate_effector_offset(geometry, protocol, seed), 4),
     }
     if out is not None:
-        _plot_fig3(x, out / "fig3_cc.png")
+        from bha.experiments.validation_plots import fig3
+
+        result["plot"] = fig3(x, result["paper_std_cm"], "cc", Path(out), "fig3_cc.png")
     return result
-
-
-def _plot_fig3(x: np.ndarray, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(5, 4))
-    ax.scatter(100 * x[:200, 0], 100 * x[:200, 2], s=6)
-    ax.set_xlabel("x1 [cm]")
-    ax.set_ylabel("x3 [cm]")
-    ax.set_title("Fig. 3: effector for lengths ~ N(0.225 m, 5 mm)")
-    ax.set_aspect("equal")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 CC_VALIDATIONS: dict[str, Callable[..., dict[str, Any]]] = {"fig3": cc_fig3}

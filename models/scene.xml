@@ -7,16 +7,17 @@
   <statistic center="0 0 0.5" extent="1.2"/>
 
   <visual>
-    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
-    <rgba haze="0.15 0.25 0.35 1"/>
+    <headlight diffuse="0.55 0.55 0.55" ambient="0.35 0.35 0.35" specular="0 0 0"/>
+    <rgba haze="0.85 0.87 0.9 1"/>
     <global azimuth="120" elevation="-20" offwidth="1280" offheight="960"/>
   </visual>
 
   <asset>
-    <texture type="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0" width="512" height="3072"/>
-    <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3"
-      markrgb="0.8 0.8 0.8" width="300" height="300"/>
-    <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5" reflectance="0.2"/>
+    <!-- a light, low-contrast background and floor: the trunk and the markers are what stands out -->
+    <texture type="skybox" builtin="gradient" rgb1="0.93 0.94 0.96" rgb2="0.80 0.83 0.87" width="64" height="384"/>
+    <texture type="2d" name="floor" builtin="checker" rgb1="0.80 0.81 0.83" rgb2="0.77 0.78 0.80" width="64" height="64"/>
+    <!-- texuniform: texrepeat per metre -->
+    <material name="floor" texture="floor" texuniform="true" texrepeat="5 5" reflectance="0"/>
   </asset>
 
   <default>
@@ -26,18 +27,21 @@
   </default>
 
   <worldbody>
-    <light pos="0 0 3" dir="0 0 -1" directional="true"/>
-    <geom name="floor" size="0 0 0.05" type="plane" material="groundplane" pos="0 0 -0.02" contype="0" conaffinity="0"/>
-    <!-- side view along +x2 (the paper's Fig. 3/4a perspective) and a top view (Fig. 4b); both frame the
-         whole trunk in every posture of its workspace (|x1|, |x2| < 0.8 m, tested in tests/test_render.py) -->
-    <camera name="side" pos="0 -2.8 0.5" xyaxes="1 0 0 0 0 1" fovy="38"/>
-    <camera name="top" pos="0 0 3.0" xyaxes="1 0 0 0 1 0" fovy="36"/>
-    <!-- markers moved by experiments (mocap): current target x* and the reached position x -->
+    <light pos="0 -1 3" dir="0 0.3 -1" directional="true" diffuse="0.45 0.45 0.45"/>
+    <geom name="floor" size="0 0 0.05" type="plane" material="floor" pos="0 0 -0.02" contype="0" conaffinity="0"/>
+    <!-- orthographic views (fovy = the view's height in metres, so a scale bar is exact at every depth):
+         the side view along +x2 (x1 right, x3 up; the paper's Fig. 3/4a perspective) and the top view
+         (x1 right, x2 up; Fig. 4b). Both frame the whole trunk in every posture of its workspace
+         (tested in tests/test_render.py). -->
+    <camera name="side" pos="0 -2.8 0.48" xyaxes="1 0 0 0 0 1" projection="orthographic" fovy="1.25"/>
+    <camera name="top" pos="0 0 3.0" xyaxes="1 0 0 0 1 0" projection="orthographic" fovy="1.5"/>
+    <!-- markers moved by experiments (mocap): current target x* and the reached position x
+         (bha.twin.rendering: colours and sizes) -->
     <body name="target" mocap="true" pos="0 0 0.9">
-      <geom class="marker" name="target_marker" size="0.012" rgba="0.1 0.9 0.1 0.8"/>
+      <geom class="marker" name="target_marker" size="0.025" rgba="0.835 0.369 0 1"/>
     </body>
     <body name="reached" mocap="true" pos="0 0 0.9">
-      <geom class="marker" name="reached_marker" size="0.009" rgba="0.9 0.1 0.1 0.8"/>
+      <geom class="marker" name="reached_marker" size="0.02" rgba="0 0.447 0.698 1"/>
     </body>
   </worldbody>
 </mujoco>

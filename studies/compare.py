@@ -1,16 +1,14 @@
-"""Side-by-side table of `bha babble` runs (mean +- std over trials), as in learning/README.md.
+"""Side-by-side table of `bha babble` runs (mean +- std over trials), as in learning/README.md, and where
+their final error sits.
 
     python -m studies.compare DIR [DIR ...] [--out FILE.md] [--plot FILE.png] [--by-pinned]
 
-One row per run folder (its results.json and config.json): the learner (regressor and options beyond
-Table II), E^X mean at 9000, 30 000 and 90 000 samples (30 000 needs ``bha babble --eval-at 30000``),
-the held-out inside / outside means without and with the Sec. IV-C feedback, the feedback mean on X*
-and the failure correlation before / after feedback. Distances in cm, mean +- std over the trials.
-Every `bha babble` run writes its own row into its report.md (:func:`report_md`); this tool puts
-several runs side by side; ``--plot`` draws their learning curves (mean E^X over the trials against
-samples, ± one std shaded), one line per run. ``--by-pinned`` adds where the final error sits: the
-last evaluation's E^X over the targets grouped by how many segments' commands g(psi(x*)) lie outside
-Q (models/ranges.json), pooled over the trials (learning/README.md, "Where the error sits").
+The table and the curves are the package's (`bha report DIR1 DIR2 ... --md FILE.md --plot FILE.png`
+writes them, and an HTML page of the runs side by side): one row per run folder
+(bha.experiments.babble_report.comparison_table) and their learning curves
+(bha.experiments.compare.plot_curves). ``--by-pinned`` adds this study's part: the last evaluation's
+E^X over the targets grouped by how many segments' commands g(psi(x*)) lie outside Q
+(models/ranges.json), pooled over the trials (learning/README.md, "Where the error sits").
 """
 
 from __future__ import annotations
@@ -21,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bha.experiments.babble_report import comparison_table, learner_label
+from bha.experiments.babble_report import comparison_table
 
 
 def by_pinned(folder: Path) -> dict[int, tuple[float, float]]:
@@ -58,42 +56,6 @@ def pinned_table(dirs: list[Path]) -> str:
     return "\n".join(lines) + "\n\n(the last evaluation; targets per trial and mean E^X [cm] by segments whose command lies outside Q)"
 
 
-def curves(folder: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The evaluation points (S,) common to every trial of a run, and the mean and std over trials of
-    E^X there (S,) [m]."""
-    trials = json.loads((Path(folder) / "results.json").read_text())["trials"]
-    common = sorted(set.intersection(*(set(t["samples"]) for t in trials)))
-    e = np.array([[t["mean_m"][t["samples"].index(c)] for c in common] for t in trials])
-    return np.array(common), e.mean(axis=0), e.std(axis=0)
-
-
-def plot(dirs: list[Path], path: Path) -> None:
-    """Learning curves of the runs in ``dirs`` (log scale, cm), written atomically to ``path`` (PNG)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import matplotlib.ticker
-
-    from bha.experiments.engine.results import save_figure
-
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    for d in dirs:
-        s, m, sd = curves(d)
-        label = f"{Path(d).name}: {learner_label(json.loads((Path(d) / 'config.json').read_text()).get('babbling', {}))}"
-        ax.plot(s, m * 100, "-o", ms=3, label=label)
-        ax.fill_between(s, (m - sd) * 100, (m + sd) * 100, alpha=0.15)
-    ax.set_yscale("log")
-    # plain numbers (2, 3, 10 cm instead of 2 x 10^0); minor ticks labelled at 2, 3 and 5 only
-    ax.yaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%g"))
-    ax.yaxis.set_minor_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}" if f"{v:.0e}"[0] in "235" else ""))
-    ax.set_xlabel("samples t")
-    ax.set_ylabel("mean $E^X$ over X* [cm]")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
-    save_figure(fig, Path(path).parent, Path(path).name)
-
-
 def main(argv: list[str] | None = None) -> int:
     from bha.io import atomic_write_text
     from bha.experiments.cli import checks as c
@@ -124,7 +86,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.out is not None:
         atomic_write_text(args.out, text + "\n")
     if args.plot is not None:
-        plot(args.dirs, args.plot)
+        from bha.experiments.compare import plot_curves
+
+        plot_curves(args.dirs, args.plot)
     print(text)
     return 0
 

@@ -197,8 +197,10 @@ def test_render_cc_returns_an_rgb_frame_without_opengl():
     env.reset(seed=0)
     img = env.render()
     assert img.shape == (150, 400, 3) and img.dtype == np.uint8
-    red = np.all(np.abs(img.astype(int) - [217, 26, 26]) < 40, axis=-1).sum()  # the target marker
-    assert red > 20 and img.std() > 5
+    from bha.twin.rendering import TARGET_RGBA
+
+    target = np.all(np.abs(img.astype(int) - np.round(255 * np.array(TARGET_RGBA[:3]))) < 40, axis=-1).sum()  # its marker
+    assert target > 20 and img.std() > 5
     assert BHAReachEnv(plant="cc").render() is None  # no render_mode: nothing to render
     env.close()
 

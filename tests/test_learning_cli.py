@@ -59,7 +59,8 @@ def test_eval_at_adds_an_evaluation_and_leaves_the_cc_curve_unchanged(tmp_path, 
 
 def test_babble_report_carries_its_comparison_row_and_compare_aggregates_runs(tmp_path, capsys):
     from bha.experiments.babble_report import learner_label, row
-    from studies.compare import by_pinned, curves, main as compare_main
+    from bha.experiments.compare import run_curves
+    from studies.compare import by_pinned, main as compare_main
 
     for name, extra in (("paper", []), ("alt", ["--set", "babbling.rate_half_life=600", "--set", "babbling.radius=0.08", "--average", "0.5"])):
         assert main(["babble", "--plant", "cc", "--quick", "--samples", "600", "--eval-every", "300", "--heldout", "5",
@@ -71,7 +72,8 @@ def test_babble_report_carries_its_comparison_row_and_compare_aggregates_runs(tm
     assert compare_main([str(tmp_path / "paper"), str(tmp_path / "alt"), "--out", str(tmp_path / "cmp.md"),
                          "--plot", str(tmp_path / "cmp.png")]) == 0
     assert (tmp_path / "cmp.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    s, m, sd = curves(tmp_path / "alt")
+    (c,) = run_curves(tmp_path / "alt")
+    s, m, sd = c.samples, c.mean, c.std
     results = json.loads((tmp_path / "alt" / "results.json").read_text())["trials"][0]
     assert list(s) == results["samples"] and list(m) == results["mean_m"] and not sd.any()  # one trial: no spread
     text = (tmp_path / "cmp.md").read_text()

@@ -68,7 +68,8 @@ def test_scene_view_refuses_another_model_variant():
 
 def test_cameras_frame_the_whole_trunk_in_every_posture() -> None:
     """The side and top cameras of scene.xml see every body, the palm and the finger tips in the most bent
-    postures of the workspace (each segment's bellows at their limits in turn, from random open-loop holds)."""
+    postures of the workspace (each segment's bellows at their limits in turn, from random open-loop holds),
+    in frames of the videos' width/height (the narrowest the package renders; BHAReach-v0's are wider)."""
     import mujoco
 
     from bha.twin.rendering import in_view
@@ -93,7 +94,8 @@ def test_cameras_frame_the_whole_trunk_in_every_posture() -> None:
         tips = [data.geom_xpos[scene.geom(f"finger{k}").id] for k in (1, 2, 3)]
         points = np.vstack([data.xpos[1 : scene.nbody - 2], data.site("palm").xpos, *tips])  # all but the 2 markers
         for cam in ("side", "top"):
-            assert in_view(scene, data, cam, points, margin=0.05).all(), (cam, p)
+            aspect = RenderConfig().width / RenderConfig().height
+            assert in_view(scene, data, cam, points, aspect=aspect, margin=0.05).all(), (cam, p)
 
 
 _FILMED = """
@@ -127,3 +129,25 @@ def test_filming_an_evaluation_does_not_change_its_numbers(tmp_path):
     assert out.returncode == 0, out.stderr[-3000:]
     res = json.loads(out.stdout.strip().splitlines()[-1])
     assert res["same"] and res["frames"] >= 3
+
+
+def test_a_views_axes_in_cm_are_where_the_camera_looks() -> None:
+    """The extent of each orthographic view (the stills' cm axes, the 10 cm scale bar) agrees with the
+    camera's own pose: points just inside its edges are in view, points just outside are not."""
+    import mujoco
+
+    from bha import models
+    from bha.twin.rendering import camera_view, in_view
+
+    scene = mujoco.MjModel.from_xml_path(str(models.path("scene.xml")))
+    data = mujoco.MjData(scene)
+    mujoco.mj_forward(scene, data)
+    for cam in ("side", "top"):
+        v = camera_view(scene, cam, 400, 304)
+        assert v.orthographic and v.px_per_m == pytest.approx(304 / scene.camera(cam).fovy[0])
+        left, right, bottom, top = v.extent()
+        depth_axis = np.cross(v.right, v.up)
+        for (a, b), inside in (((left + 0.01, bottom + 0.01), True), ((right - 0.01, top - 0.01), True),
+                               ((left - 0.01, 0.5 * (bottom + top)), False), ((0.5 * (left + right), top + 0.01), False)):
+            point = a * v.right + b * v.up + (data.cam_xpos[scene.camera(cam).id] @ depth_axis - 1.0) * depth_axis
+            assert bool(in_view(scene, data, cam, point, aspect=400 / 304)[0]) is inside, (cam, a, b)

@@ -54,7 +54,7 @@ def test_report_tables_have_one_unit_each(tmp_path, capsys):
     sections = report.split("\n## ")
     errors = next(s for s in sections if s.startswith("Errors [cm]"))
     assert "correlation" not in errors.lower() and " m |" not in errors
-    targets = next(s for s in sections if s.startswith("Targets"))
+    targets = next(s for s in sections if s.startswith("Paper targets"))
     assert "| final mean E^X | <= 2 |" in targets  # 0.020 m shown as 2 cm
 
 
@@ -76,7 +76,7 @@ def test_main_job_quick_with_videos(tmp_path):
     folder = tmp_path / "main" / "m"
     assert f"report: {folder / 'report.md'}" in out.stdout
     report, metrics = _check_folder(folder, ["fig5_curves.png", "fig7_histograms.png"], ["twin"])
-    assert "## Targets" in report and ("**met**" in report or "**missed**" in report)
+    assert "## Paper targets" in report and ("**met**" in report or "**missed**" in report)
     assert "CC plant" not in report
     assert metrics["plants"]["twin"]["table3"][0]["fb_mean_m"] is not None
     for video in ("babble.mp4", "grid.mp4", "feedback.mp4"):

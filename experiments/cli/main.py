@@ -28,6 +28,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "nonstationary": ("bha.experiments.cli.nonstationary", "Figs. 10a/10b/11 and Table I drift: nonstationary plants, learning on vs off (Sec. V-B, V-C, II-C)"),
     "render": ("bha.experiments.cli.render", "offscreen videos of the twin: babbling, evaluation grid, feedback, posture"),
     "reproduce": ("bha.experiments.cli.reproduce", "reproduce the paper's experiments (sec2, sec4, main, all) into a results folder with report.md"),
+    "report": ("bha.experiments.cli.report", "the HTML page of a finished results folder (report.html), or several runs side by side"),
     "main": ("bha.experiments.cli.main_job", "the main job: one 20 000-sample twin trial with evaluation, feedback, videos and a report (about 3 min 15 s on 2 cores, see README)"),
 }
 

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from bha.io import atomic_savez, atomic_write_json, atomic_write_text
+from bha.io import atomic_savez, atomic_write_bytes, atomic_write_json, atomic_write_text
 
 
 def to_jsonable(obj: Any) -> Any:
@@ -33,28 +33,40 @@ def to_jsonable(obj: Any) -> Any:
     return obj
 
 
-def save_figure(fig: Any, out: Path | None, name: str) -> str | None:
-    """Save a matplotlib figure as ``out/name`` atomically (temporary name, then rename) and close it.
-
-    Returns the path written, or None when ``out`` is None (the figure is only closed).
-    """
-    import os
+def figure_png(fig: Any) -> bytes:
+    """A matplotlib figure as PNG bytes (laid out, 110 dpi), its title (the suptitle, else its only panel's
+    title) in the PNG's ``Title`` text chunk; the figure is closed."""
+    import io
 
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    title = fig._suptitle.get_text() if fig._suptitle is not None else ""
+    if not title and len(fig.axes) == 1:
+        title = fig.axes[0].get_title()
+    buf = io.BytesIO()
+    fig.tight_layout()
+    fig.savefig(buf, format="png", dpi=110, metadata={"Title": title, "Software": "bha"})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def save_figure(fig: Any, out: Path | None, name: str) -> str | None:
+    """Save a matplotlib figure as ``out/name`` atomically (bha.io: a temporary file, then a rename) and close
+    it (:func:`figure_png`). Returns the path written, or None when ``out`` is None (the figure is only closed).
+    """
     if out is None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
         plt.close(fig)
         return None
     path = Path(out) / name
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.tight_layout()
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
+    atomic_write_bytes(path, figure_png(fig))
     return str(path)
 
 
