@@ -12,6 +12,8 @@ from numpy.typing import NDArray
 from bha import models
 from bha.twin.rendering import REACHED_RGBA, TARGET_RGBA, CameraView, Marker, OffscreenRenderer, camera_view
 
+CURRENT_TARGET_RGBA = (*TARGET_RGBA[:3], 0.6)  # see-through: the reached point shows inside it when they meet
+
 VIEW_NAMES = {"side": "side view", "top": "top view"}
 SCALE_M = 0.10  # [m] the scale bar in every view
 
@@ -48,8 +50,9 @@ class SceneView:
         self._reached_geom = self.model.geom("reached_marker").id
         self._target_body = self.model.body("target").mocapid[0]
         self._reached_body = self.model.body("reached").mocapid[0]
-        self.model.geom_rgba[self._target_geom] = TARGET_RGBA
-        self.model.geom_rgba[self._reached_geom] = REACHED_RGBA
+        self._rgba = {self._target_geom: CURRENT_TARGET_RGBA, self._reached_geom: REACHED_RGBA}
+        for geom, rgba in self._rgba.items():
+            self.model.geom_rgba[geom] = rgba
         self.cameras = tuple(cameras)
         # coarser spheres/cylinders: marker-heavy frames render ~2x faster, the look barely changes
         self.model.vis.quality.numslices, self.model.vis.quality.numstacks = 12, 8
@@ -68,7 +71,7 @@ class SceneView:
         if pos is None:
             self.model.geom_rgba[geom, 3] = 0.0
         else:
-            self.model.geom_rgba[geom, 3] = 1.0
+            self.model.geom_rgba[geom, 3] = self._rgba[geom][3]
             self.data.mocap_pos[body] = np.asarray(pos, dtype=np.float64)
 
     def frame(
@@ -92,7 +95,7 @@ class SceneView:
         mj.mj_forward(self.model, self.data)
         img = self.renderer.views(self.data, self.cameras, markers=markers)  # one scene, all cameras, one read-back
         self.frames += 1
-        legend = [(lab, rgba) for lab, rgba, shown in ((labels[0], TARGET_RGBA, target is not None),
+        legend = [(lab, rgba) for lab, rgba, shown in ((labels[0], CURRENT_TARGET_RGBA, target is not None),
                                                         (labels[1], REACHED_RGBA, reached is not None)) if shown]
         legend += list(dict.fromkeys((m.label, tuple(m.rgba)) for m in markers if m.label))
         self.last_raw, self.last_legend = img, legend

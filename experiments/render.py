@@ -111,7 +111,7 @@ def _grid_markers(X: NDArray[np.float64], reached: Iterable[NDArray[np.float64]]
 def learner_text(config: "RenderConfig") -> str:
     """Which learner a video shows: its file, or the paper's learner babbled from scratch."""
     if config.learner is not None:
-        return f"learner {Path(config.learner).name}"
+        return f"learner {Path(config.learner).parent.name}/{Path(config.learner).name}"
     if config.kind == "posture":
         return "no learner (random postures, length controller)"
     if config.kind == "babble":

@@ -149,7 +149,8 @@ def _sec2(folder: Path, config: dict[str, Any]) -> Headline:
                     "Quick mode: sizes for tests." if config.get("quick") else "")
 
 
-def _claims(claims: list[dict[str, Any]], column: str) -> dict[str, tuple[str, str]]:
+def _claims(claims: list[dict[str, Any]]) -> dict[str, tuple[str, str]]:
+    """{claim: (detail, 'met' / 'missed' / '' for information)}."""
     return {c["text"]: (c["detail"], "" if c["met"] is None else ("met" if c["met"] else "missed")) for c in claims}
 
 
@@ -163,7 +164,7 @@ def _nonstationary(folder: Path, config: dict[str, Any]) -> Headline:
     per = {m["plant"]: m["claims"]} if "claims" in m else {p: v["claims"] for p, v in m.items() if isinstance(v, dict) and "claims" in v}
     cols = [PLANT_COLUMNS.get(p, p) for p in per]
     texts = list(dict.fromkeys(c["text"] for cl in per.values() for c in cl))
-    got = {PLANT_COLUMNS.get(p, p): _claims(cl, p) for p, cl in per.items()}
+    got = {PLANT_COLUMNS.get(p, p): _claims(cl) for p, cl in per.items()}
     rows = [Row(t, "claimed (Sec. V)", "\u2014", {c: got[c].get(t, ("\u2014", ""))[0] for c in cols},
                 {c: got[c].get(t, ("", ""))[1] for c in cols}) for t in texts]
     what = config.get("experiment") or config.get("name", "")

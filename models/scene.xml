@@ -38,7 +38,7 @@
     <!-- markers moved by experiments (mocap): current target x* and the reached position x
          (bha.twin.rendering: colours and sizes) -->
     <body name="target" mocap="true" pos="0 0 0.9">
-      <geom class="marker" name="target_marker" size="0.025" rgba="0.835 0.369 0 1"/>
+      <geom class="marker" name="target_marker" size="0.025" rgba="0.835 0.369 0 0.6"/>
     </body>
     <body name="reached" mocap="true" pos="0 0 0.9">
       <geom class="marker" name="reached_marker" size="0.02" rgba="0 0.447 0.698 1"/>

@@ -36,6 +36,9 @@ OUT_COMMANDS = {
     "sweep": ["sweep", "delays", "--quick"],
     "evaluate": ["evaluate", "{learner}"],
 }
+FILE_OUT_COMMANDS = {  # commands whose --out is a file
+    "report": ["report", "{finished}"],
+}
 
 
 def _bha(argv: list[str], cwd: Path, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
@@ -70,6 +73,9 @@ def files(tmp_path_factory) -> dict[str, Path]:
         "notarun": d / "notarun",
         "root": d / "root",
         "fake_pkg": d / "fake",
+        "unfinished": d / "unfinished",
+        "finished": d / "finished",
+        "finished_sweep": d / "finished_sweep",
     }
     LocalLinearMap(np.zeros(3), np.full(9, 0.225)).save(f["learner"], grid_radii=np.array([0.1, 0.2]), grid_polar=np.array([0.3, 0.6]))
     f["garbage"].write_bytes(np.random.default_rng(0).bytes(300))
@@ -92,6 +98,11 @@ def files(tmp_path_factory) -> dict[str, Path]:
     (f["run"] / "config.json").write_text("{}")
     f["notarun"].mkdir()
     (f["notarun"] / "photo.jpg").write_bytes(b"x")
+    for key, kind, report in (("unfinished", "babble", False), ("finished", "babble", True), ("finished_sweep", "sweep", True)):
+        f[key].mkdir()
+        (f[key] / "config.json").write_text(json.dumps({"format": "bha-run-v1", "kind": kind}))
+        if report:
+            (f[key] / "report.md").write_text("# a run\n")
     (f["root"] / "sec4" / "r").mkdir(parents=True)
     (f["root"] / "sec4" / "r" / "config.json").write_text("[1, 2")
     # a copy of the package whose packaged ranges.json is broken, found first through PYTHONPATH: the
@@ -121,6 +132,22 @@ def _cases(f: dict[str, Path]) -> list[tuple[list[str], str, dict[str, str] | No
         for out, why in ((f["afile"], "is an existing file"), ("/dev/null", "under /dev"), ("/proc/bha", "under /proc"),
                          ("/sys/bha", "under /sys"), (f["afile"] / "sub", "is a file")):
             cases.append(([*base, "--out", str(out)], f"--out: {out}" if why != "is a file" else why, None))
+    for name, base in FILE_OUT_COMMANDS.items():
+        base = [a.replace("{finished}", str(f["finished"])) for a in base]
+        for out, why in (("/dev/null", "under /dev"), ("/proc/bha.html", "under /proc"), (f["empty"], "is a folder"),
+                         (f["afile"] / "sub.html", "is an existing file, not a folder")):
+            cases.append(([*base, "--out", str(out)], why, None))
+    # 2. `bha report`: finished bha results folders only
+    cases += [
+        (["report", str(f["empty"])], f"DIR: {f['empty']} is not a bha results folder", None),
+        (["report", str(f["run"])], f"DIR: {f['run']} is not a bha results folder", None),
+        (["report", str(f["empty"] / "nosuch")], f"DIR: no such folder: {f['empty'] / 'nosuch'}", None),
+        (["report", str(f["unfinished"])], f"DIR: {f['unfinished']} has no report.md: the run has not finished", None),
+        (["report", str(f["finished"]), str(f["finished"])], "DIR: the same folder is given twice", None),
+        (["report", str(f["finished"]), str(f["finished_sweep"]), "--md", "t.md"], f"--md: the comparison table needs `bha babble` runs; {f['finished_sweep']}", None),
+        (["report", str(f["finished_sweep"]), "--plot", "c.png"], "--plot: no goal-babbling run among DIR", None),
+        (["report"], "the following arguments are required: DIR", None),
+    ]
     # 3. corrupt learner files
     for key in ("garbage", "text", "untagged", "strings"):
         cases.append((["evaluate", str(f[key])], "LEARNER: not a learner file (", None))

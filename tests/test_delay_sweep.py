@@ -44,6 +44,7 @@ def test_quick_sweep_cli_writes_table_plots_and_resumes(tmp_path, capsys):
         assert (out / setting_name(r["rate_hz"], r["valve_slowdown"]) / "trial_0_seed0_result.json").is_file()
     for name in ("table.md", "sweep.json", "final_vs_rate.png", "curves.png", "config.json"):
         assert (out / name).is_file()
+    assert (out / "report.html").read_text().count("data:image/png;base64,") >= 3  # the preset's two plots too
     # resume of a finished sweep loads every setting and gives the same numbers
     assert main(args + ["--resume"]) == 0
     again = json.loads(capsys.readouterr().out)["settings"]

@@ -37,6 +37,8 @@ def test_quick_cc_run_writes_the_report(experiment: str, grid, tmp_path: Path) -
     report = (tmp_path / "report.md").read_text()
     assert "learning on beats learning off at T in the mean error" in report and ("met" in report or "MISSED" in report)
     assert {c["text"] for c in metrics["claims"]} >= {"learning on beats learning off at T in the max error"}
+    headline = (tmp_path / "report.html").read_text().split('id="headline"')[1].split("</table>")[0]
+    assert "learning on beats learning off at T in the mean error" in headline and ("met" in headline or "missed" in headline)
     if experiment == "fig11":
         np.testing.assert_allclose(curves["gamma"][[0, i_s, -1]], [0.5, 0.5, 1.0])
 

@@ -1,10 +1,7 @@
 """`bha reproduce` (issue #5 items 1-3, 7): quick runs write a complete results folder."""
 
 import json
-import os
 import re
-import subprocess
-import sys
 
 import pytest
 
@@ -66,15 +63,11 @@ def test_reproduce_sec2_quick_cc(tmp_path, capsys):
     assert "4.40 / 4.40 / 0.60" in report and metrics["cc"]["fig3"]["std_cm"][0] > 3.0
 
 
-def test_main_job_quick_with_videos(tmp_path):
-    """The main job in quick mode, in a subprocess (the GL backend is chosen before mujoco's import)."""
-    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
-    code = "import sys; from bha.experiments.cli import main; raise SystemExit(main(sys.argv[1:]))"
-    out = subprocess.run([sys.executable, "-c", code, "main", "--quick", "--out", str(tmp_path), "--run-id", "m"],
-                         capture_output=True, text=True, env=env, timeout=300)
-    assert out.returncode == 0, out.stderr[-3000:]
-    folder = tmp_path / "main" / "m"
-    assert f"report: {folder / 'report.md'}" in out.stdout
+def test_main_job_quick_with_videos(main_job):
+    """The main job in quick mode (tests/conftest.py runs it once, in a subprocess: the GL backend is chosen
+    before mujoco's import)."""
+    folder = main_job["folder"]
+    assert f"report: {folder / 'report.md'}" in main_job["stdout"]
     report, metrics = _check_folder(folder, ["fig5_curves.png", "fig7_histograms.png"], ["twin"])
     assert "## Paper targets" in report and ("**met**" in report or "**missed**" in report)
     assert "CC plant" not in report
@@ -82,6 +75,7 @@ def test_main_job_quick_with_videos(tmp_path):
     for video in ("babble.mp4", "grid.mp4", "feedback.mp4"):
         assert (folder / video).stat().st_size > 1000, video
         assert f"({video})" in report
+    assert (folder / "report.html").is_file()
 
 
 def test_presets_and_bad_names():

@@ -65,6 +65,8 @@ def test_contract_sweep_writes_outputs_and_resumes_after_a_kill(capsys, tmp_path
     csv = (out / "results.csv").read_text().splitlines()
     assert csv[0].startswith("babbling.sigma,seed,final_mean_m,final_median_m") and len(csv) == 5
     assert "| 0.0025 | 2 |" in (out / "report.md").read_text()
+    page = (out / "report.html").read_text()  # a row per setting in the headline, the plot inlined
+    assert "babbling.sigma = 0.0025 (2 seeds)" in page.split('id="headline"')[1] and "data:image/png;base64," in page
     # A kill during the last run: its row and trial files never written; the other rows stay.
     setting = out / "babbling.sigma=0.005"
     for f in [setting / "run_seed1.json", *setting.glob("trial_1_seed1*")]:

@@ -1,0 +1,56 @@
+"""`bha report`: a finished folder's page is rebuilt from its files, and several runs are compared side by
+side in one page (headline columns, learning curves, what differs, links to each run's page)."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+from bha.experiments.cli import main
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    root = tmp_path_factory.mktemp("runs")
+    base = ["babble", "--plant", "cc", "--quick", "--samples", "600", "--eval-every", "300", "--heldout", "5", "--workers", "1", "--json"]
+    assert main([*base, "--out", str(root / "paper")]) == 0
+    assert main([*base, "--out", str(root / "rls"), "--regressor", "rls"]) == 0
+    return root
+
+
+def test_every_babble_run_writes_a_page_and_its_report_shows_its_figures(runs):
+    for name in ("paper", "rls"):
+        folder = runs / name
+        md = (folder / "report.md").read_text()
+        assert all(f"({png})" in md for png in ("curves.png", "histograms.png", "samples.png"))
+        page = (folder / "report.html").read_text()
+        assert 'id="headline"' in page and page.count("data:image/png;base64,") == 3
+
+
+def test_report_rebuilds_a_page_from_the_folder(runs, capsys):
+    folder = runs / "paper"
+    before = (folder / "report.html").read_text()
+    (folder / "report.html").unlink()
+    assert main(["report", str(folder)]) == 0
+    assert capsys.readouterr().out.strip() == f"page: {folder / 'report.html'}"
+    after = (folder / "report.html").read_text()
+    strip = lambda t: t.split("Page written")[0]  # noqa: E731 - the page's own time stamp differs
+    assert strip(after) == strip(before)
+
+
+def test_report_compares_runs_side_by_side(runs, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", str(runs / "paper"), str(runs / "rls"), "--plot", "curves.png", "--md", "table.md", "--json"]) == 0
+    written = json.loads(capsys.readouterr().out)
+    assert written == {"page": "comparison.html", "plot": "curves.png", "md": "table.md"}
+    page = (tmp_path / "comparison.html").read_text()
+    head = page.split('id="headline"')[1].split("</thead>")[0]
+    assert "<th>paper</th>" in head and "<th>rls</th>" in head  # a column per run
+    assert "Learning curves" in page and page.count("data:image/png;base64,") == 1
+    assert "<code>babbling.regressor</code>" in page and "<code>\"llm\"</code>" in page and "<code>\"rls\"</code>" in page
+    assert f'href="{os.path.relpath(runs / "paper" / "report.html", tmp_path)}"' in page  # relative to the page
+    assert (tmp_path / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    table = (tmp_path / "table.md").read_text()
+    assert table.count("(1 seeds)") == 2 and "| rls, beta 0.97 |" in table
