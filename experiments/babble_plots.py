@@ -120,12 +120,8 @@ def plot_samples(history: dict[str, NDArray], targets: NDArray, title: str, out:
                    color=P.PLANT_COLOURS.get(plant, P.BLUE), label=f"x_t, every {every}th sample ({len(h)} shown)")
             a.plot(targets[:, i] * 100, targets[:, j] * 100, "o", ms=5, mfc="none", mew=1.3, color=P.TARGET_COLOUR, label=f"targets X* ({len(targets)})")
             a.set_aspect("equal", adjustable="datalim")
-            a.set_xlabel(f"x{i + 1} [cm]")
-            a.set_ylabel(f"x{j + 1} [cm]")
-            P.plain_ticks(a, "xy")
             a.set_title(f"{P.PLANT_NAMES.get(plant, plant)}, {view}", fontsize=9)
-            a.grid(True, alpha=0.25)
-            P.legend(a, markerscale=2, loc="lower right")
+            P.finish(a, f"x{i + 1} [cm]", f"x{j + 1} [cm]", markerscale=2, loc="lower right")
     return P.save(fig, out, name)
 
 

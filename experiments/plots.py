@@ -58,7 +58,9 @@ def figure(ncols: int = 1, nrows: int = 1, *, title: str, panel: tuple[float, fl
     plt = pyplot()
     fig, axes = plt.subplots(nrows, ncols, figsize=(panel[0] * ncols, panel[1] * nrows + 0.5), squeeze=False,
                              sharex=sharex, sharey=sharey, subplot_kw=subplot_kw)
-    fig.suptitle(title, fontsize=10)
+    import textwrap
+
+    fig.suptitle(textwrap.fill(title, width=max(40, int(13 * panel[0] * ncols))), fontsize=10)  # ~13 characters per inch
     return fig, axes
 
 
@@ -100,8 +102,21 @@ def error_axis(ax: Any, label: str = "error $E^X$ [cm]", log: bool = True) -> No
     ax.grid(True, which="both", alpha=0.25)
 
 
+def finish(ax: Any, xlabel: str, ylabel: str, ticks: str = "xy", **legend_kw: Any) -> None:
+    """A panel's last touches: its axis labels, plain tick labels on ``ticks``, a light grid and its legend."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    plain_ticks(ax, ticks)
+    ax.grid(True, alpha=0.25)
+    legend(ax, **legend_kw)
+
+
 def samples_axis(ax: Any, label: str = "samples t") -> None:
+    """An x axis of sample counts: at most 5 intervals of round counts, plain labels (20 000)."""
+    import matplotlib.ticker as mt
+
     ax.set_xlabel(label)
+    ax.xaxis.set_major_locator(mt.MaxNLocator(5, integer=True, steps=[1, 2, 2.5, 5, 10]))
     plain_ticks(ax, "x")
 
 

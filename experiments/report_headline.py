@@ -165,8 +165,11 @@ def _nonstationary(folder: Path, config: dict[str, Any]) -> Headline:
     cols = [PLANT_COLUMNS.get(p, p) for p in per]
     texts = list(dict.fromkeys(c["text"] for cl in per.values() for c in cl))
     got = {PLANT_COLUMNS.get(p, p): _claims(cl) for p, cl in per.items()}
-    rows = [Row(t, "claimed (Sec. V)", "\u2014", {c: got[c].get(t, ("\u2014", ""))[0] for c in cols},
-                {c: got[c].get(t, ("", ""))[1] for c in cols}) for t in texts]
+    rows = []
+    for t in texts:
+        status = {c: got[c].get(t, ("", ""))[1] for c in cols}
+        rows.append(Row(t, "claimed (Sec. V)" if any(status.values()) else "\u2014", "\u2014",
+                        {c: got[c].get(t, ("\u2014", ""))[0] for c in cols}, status))
     what = config.get("experiment") or config.get("name", "")
     return Headline(title_of(folder), f"{what} on {' and '.join(cols)}; learning on against learning off.", cols, rows)
 

@@ -133,7 +133,7 @@ def report_sec2(config: Any, m: dict[str, Any], run_path: Path) -> tuple[str, li
         for row, paper, twin in zip(t1["paper_seg3_rows"], t1["paper_seg3_length_m"], t1["twin_seg3_length_m"]):
             p = " ".join("1.2" if c == "1" else "0" for c in row)
             rows.append([f"Table I seg. 3, p = ({p}) bar: lengths", cm(paper), *cells({"cc": "— (ranges from twin)", "twin": cm(twin)})])
-        rows.append(["Table I seg. 3, largest abs(twin - paper)", "—", *cells({"cc": "—", "twin": fmt(t1["max_abs_error_seg3_m"], 100, 3)})])
+        rows.append(["Table I seg. 3, largest abs(twin - paper)", "—", *cells({"cc": "—", "twin": fmt(t1["max_error_mm"], 0.1, 3)})])
     times = [["time to equilibrium, max", "up to ~20", *cells({"cc": "0 (instant)", "twin": fmt(get("twin", "settling", "max_s"), 1, 1)})]]
     lines = [
         f"# Sec. II ({config.requested or config.experiment}): " + " and ".join(PLANT_LABELS[p] for p in plants),

@@ -30,11 +30,7 @@ def table1(lengths: NDArray[np.float64], rows: list[str], paper: NDArray[np.floa
                         label=f"paper (Table I), bellow {i + 1}")
         ax.set_xticks(range(8), rows, rotation=45)
         ax.set_title(f"segment {s + 1}", fontsize=9)
-        ax.set_xlabel("chambers at p_max (1) or 0 bar (0)")
-        ax.set_ylabel("length [cm]")
-        P.plain_ticks(ax, "y")
-        ax.grid(True, alpha=0.25)
-        P.legend(ax)
+        P.finish(ax, "chambers at p_max (1) or 0 bar (0)", "length [cm]", ticks="y")
     return P.save(fig, out, "twin_table1.png")
 
 
@@ -64,11 +60,7 @@ def repeatability(xs: NDArray[np.float64], D: float, paper_D: float, out: Path) 
     ax.plot(D * 1e3 * np.cos(phi), D * 1e3 * np.sin(phi), "-", color=P.BLUE, label=f"twin: D = {D * 1e3:.2f} mm")
     ax.plot(paper_D * 1e3 * np.cos(phi), paper_D * 1e3 * np.sin(phi), ":", color=P.BLACK, label=f"paper: D = {paper_D * 1e3:.1f} mm (Sec. II-B)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x1 deviation [mm]")
-    ax.set_ylabel("x2 deviation [mm]")
-    P.plain_ticks(ax, "xy")
-    ax.grid(True, alpha=0.25)
-    P.legend(ax, loc="upper right")
+    P.finish(ax, "x1 deviation [mm]", "x2 deviation [mm]", loc="upper right")
     return P.save(fig, out, "twin_repeatability.png")
 
 
@@ -84,11 +76,7 @@ def fig3(x: NDArray[np.float64], paper_std_cm: list[float], plant: str, out: Pat
     ax.errorbar([c[0]], [c[2]], xerr=[paper_std_cm[0]], yerr=[paper_std_cm[2]], color=P.BLACK, capsize=6, lw=1, ls=":",
                 label=f"paper: \u00b1 1 std ({paper_std_cm[0]:g}, {paper_std_cm[2]:g} cm)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x1 [cm]")
-    ax.set_ylabel("x3 [cm]")
-    P.plain_ticks(ax, "xy")
-    ax.grid(True, alpha=0.25)
-    P.legend(ax, loc="lower left")
+    P.finish(ax, "x1 [cm]", "x3 [cm]", loc="lower left")
     return P.save(fig, out, name)
 
 
@@ -98,11 +86,7 @@ def rest(t: NDArray[np.float64], traces: list[NDArray[np.float64]], p2p: list[fl
     ax = ax[0, 0]
     for k, xs in enumerate(traces):
         ax.plot(t, np.linalg.norm(xs - xs[-1], axis=1) * 1e3, color=P.colour(k), label=f"posture {k + 1}: peak-to-peak {p2p[k]:.2g} mm")
-    ax.set_xlabel("time after the pressure change [s]")
-    ax.set_ylabel("|palm \u2212 last position| [mm]")
-    P.plain_ticks(ax, "xy")
-    ax.grid(True, alpha=0.25)
-    P.legend(ax)
+    P.finish(ax, "time after the pressure change [s]", "|palm \u2212 last position| [mm]")
     return P.save(fig, out, "twin_rest.png")
 
 
@@ -113,11 +97,7 @@ def hysteresis(loops: dict[str, dict[str, Any]], out: Path) -> str | None:
     for k, (T, loop) in enumerate(loops.items()):
         tr = loop["trace"]
         ax.plot(tr[:, 0], tr[:, 2] * 100, color=P.colour(k), label=f"{T} s period: loop width {loop['width_mm']:.1f} mm")
-    ax.set_xlabel("commanded pressure, segment 3 bellow 1 [bar]")
-    ax.set_ylabel("measured length [cm]")
-    P.plain_ticks(ax, "xy")
-    ax.grid(True, alpha=0.25)
-    P.legend(ax)
+    P.finish(ax, "commanded pressure, segment 3 bellow 1 [bar]", "measured length [cm]")
     return P.save(fig, out, "twin_hysteresis.png")
 
 
@@ -130,9 +110,5 @@ def dyn_vs_kin(bending_deg: NDArray[np.float64], reach_cm: NDArray[np.float64], 
         for k, (lab, e) in enumerate(errors_mm.items()):
             ax.plot(xv, e, "o", ms=3.5, alpha=0.7, color=P.colour(k), label=lab)
         P.reference(ax, paper_mm, f"paper: robot vs CC model ca. {paper_mm:g} mm (Sec. V-A)")
-        ax.set_xlabel(xl)
-        ax.set_ylabel("|x_twin \u2212 f_cc(q)| [mm]")
-        P.plain_ticks(ax, "xy")
-        ax.grid(True, alpha=0.25)
-        P.legend(ax)
+        P.finish(ax, xl, "|x_twin \u2212 f_cc(q)| [mm]")
     return P.save(fig, out, "twin_dyn_vs_kin.png")

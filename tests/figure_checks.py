@@ -58,7 +58,7 @@ def _grey(hex_colour: str) -> bool:
 def problems(desc: dict[str, Any], must_name: tuple[str, ...] = ()) -> list[str]:
     """What is wrong with a described figure ([] when nothing); ``must_name``: words its title must contain."""
     out = []
-    title = desc["title"] or (desc["axes"][0]["title"] if len(desc["axes"]) == 1 else "")
+    title = " ".join((desc["title"] or (desc["axes"][0]["title"] if len(desc["axes"]) == 1 else "")).split())  # wrapped lines
     if not title:
         out.append("no title")
     out += [f"the title does not name {w!r}" for w in must_name if w.lower() not in title.lower()]

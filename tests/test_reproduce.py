@@ -63,6 +63,17 @@ def test_reproduce_sec2_quick_cc(tmp_path, capsys):
     assert "4.40 / 4.40 / 0.60" in report and metrics["cc"]["fig3"]["std_cm"][0] > 3.0
 
 
+def test_reproduce_sec2_quick_twin_reports_table1(tmp_path, capsys):
+    """The twin's Sec. II report, Table I included (its largest deviation was read under a key the
+    validation never wrote, and the run ended in a KeyError)."""
+    assert main(["reproduce", "sec2", "--quick", "--plants", "twin", "--no-video", "--out", str(tmp_path), "--run-id", "t"]) == 0
+    capsys.readouterr()
+    report, metrics = _check_folder(tmp_path / "sec2" / "t", ["twin/twin_table1.png", "twin/twin_fig3.png"], ["twin"])
+    largest = float(next(r for r in metrics["table"] if r[0].startswith("Table I seg. 3, largest"))[2])
+    assert largest == pytest.approx(metrics["twin"]["table1"]["max_error_mm"] / 10, abs=1e-3)  # cm
+    assert 'id="headline"' in (tmp_path / "sec2" / "t" / "report.html").read_text()
+
+
 def test_main_job_quick_with_videos(main_job):
     """The main job in quick mode (tests/conftest.py runs it once, in a subprocess: the GL backend is chosen
     before mujoco's import)."""

@@ -43,7 +43,7 @@ def figure_png(fig: Any) -> bytes:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    title = fig._suptitle.get_text() if fig._suptitle is not None else ""
+    title = " ".join(fig._suptitle.get_text().split()) if fig._suptitle is not None else ""  # one line, however wrapped
     if not title and len(fig.axes) == 1:
         title = fig.axes[0].get_title()
     buf = io.BytesIO()
