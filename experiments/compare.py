@@ -57,39 +57,77 @@ def labels(dirs: list[Path]) -> list[str]:
     return [P.run_name(d) if names.count(n) > 1 else n for d, n in zip(dirs, names)]
 
 
+BANDS_UP_TO = 4  # more curves than this: their spread as error bars of the final values, beside the curves
+STYLES = (("-", "o"), ("--", "s"), ("-.", "^"), (":", "D"))  # line and marker per round of the palette: each curve its own look
+
+
+def _names(items: list[tuple[str, RunCurve]]) -> list[str]:
+    """A legend label per curve: the learner, with the run's folder where two runs share a learner."""
+    plants = {c.plant for _, c in items}
+    trials = {c.trials for _, c in items}
+    names = [c.label for _, c in items]
+    out = []
+    for lab, c in items:
+        who = c.label if names.count(c.label) == 1 else f"{c.label} ({lab})"
+        who += f", {P.PLANT_NAMES.get(c.plant, c.plant)}" if len(plants) > 1 else ""
+        out.append(who + (f", {c.trials} seeds" if len(trials) > 1 else ""))
+    return out
+
+
 def curves_figure(dirs: list[Path], title: str | None = None) -> Any:
     """The runs' learning curves in one figure, from their first evaluation on (t = 0, the home posture's
-    ~30 cm, would squeeze the range that tells the learners apart: its values are named in the axis label).
-    None when no run has a curve."""
+    ~30 cm, would squeeze the range that tells the learners apart: its values are named in the axis label),
+    each with its ± 1 std band over the seeds; with more than :data:`BANDS_UP_TO` curves the bands would
+    hide each other, so a second panel shows each run's final mean ± 1 std instead. None when no run has
+    a curve."""
     from bha.experiments.babble_plots import PAPER_FINAL_MEAN_CM
 
     items = [(lab, c) for d, lab in zip(dirs, labels(dirs)) for c in run_curves(d)]
     if not items:
         return None
     plants = sorted({c.plant for _, c in items})
-    names = [c.label for _, c in items]
+    many = len(items) > BANDS_UP_TO
+    fig, axes = P.figure(2 if many else 1, title=title or P.run_title(
+        f"Learning curves of {len(dirs)} runs", plants[0] if len(plants) == 1 else None,
+        "the learners listed on the right" if many else "learners as in the legend",
+        ", ".join(labels(dirs)) if len(dirs) <= 4 else None), panel=(7.5, 5.5) if many else (8.0, 5.0))
+    ax = axes[0, 0]
+    names = _names(items)
+    paper = f"paper: {PAPER_FINAL_MEAN_CM} cm at T = 90 000 (Table III)"
     start = [float(c.mean[0]) * 100 for _, c in items if len(c.samples) and c.samples[0] == 0]
-    fig, ax = P.figure(1, title=title or P.run_title(f"Learning curves of {len(dirs)} runs", plants[0] if len(plants) == 1 else None,
-                                                      "learners as in the legend", ", ".join(labels(dirs)) if len(dirs) <= 4 else None),
-                       panel=(8.0, 5.0))
-    ax = ax[0, 0]
-    n_trials = sorted({c.trials for _, c in items})
-    for k, (lab, c) in enumerate(items):
+    for k, ((lab, c), who) in enumerate(zip(items, names)):
         keep = c.samples > 0
-        who = c.label if names.count(c.label) == 1 else f"{c.label} ({lab})"
-        if len(plants) > 1:
-            who += f", {P.PLANT_NAMES.get(c.plant, c.plant)}"
-        if len(n_trials) > 1:
-            who += f", {c.trials} seeds"
-        P.curve(ax, c.samples[keep], c.mean[keep] * 100, label=who, color=P.colour(k), linestyle=("-", "--", "-.", ":")[k // len(P.SERIES) % 4])
-        if c.trials > 1:
-            P.band(ax, c.samples[keep], c.mean[keep] * 100, c.std[keep] * 100, n=c.trials, color=P.colour(k), label=k == 0 and len(n_trials) == 1)
-    P.reference(ax, PAPER_FINAL_MEAN_CM, f"paper: {PAPER_FINAL_MEAN_CM} cm at T = 90 000 (Table III)")
+        line, marker = STYLES[k // len(P.SERIES) % len(STYLES)]
+        P.curve(ax, c.samples[keep], c.mean[keep] * 100, label=who, color=P.colour(k), linestyle=line, marker=marker)
+        if c.trials > 1 and not many:
+            P.band(ax, c.samples[keep], c.mean[keep] * 100, c.std[keep] * 100, n=c.trials, color=P.colour(k), label=k == 0)
+    P.reference(ax, PAPER_FINAL_MEAN_CM, paper)
     P.samples_axis(ax)
-    span = f"{min(start):.0f}" if start and round(min(start)) == round(max(start)) else f"{min(start):.0f}-{max(start):.0f}" if start else ""
-    at0 = f" (t = 0, not shown: {span} cm)" if start else ""
-    P.error_axis(ax, f"mean $E^X$ over X* [cm]{at0}")
-    P.legend(ax, loc="upper right")
+    span = "" if not start else f"{min(start):.0f}" if round(min(start)) == round(max(start)) else f"{min(start):.0f}-{max(start):.0f}"
+    P.error_axis(ax, "mean $E^X$ over X* [cm]" + (f" (t = 0, not shown: {span} cm)" if start else ""))
+    ax.set_title(("mean over the seeds at each evaluation" if any(c.trials > 1 for _, c in items) else "at each evaluation")
+                 + ("; the learners as on the right (colour and marker)" if many else ""), fontsize=9)
+    if not many:
+        P.legend(ax, loc="upper right")
+        return fig
+    last = axes[0, 1]
+    order = sorted(range(len(items)), key=lambda k: items[k][1].mean[-1])
+    for row, k in enumerate(order):
+        c = items[k][1]
+        last.errorbar([c.mean[-1] * 100], [row], xerr=[c.std[-1] * 100] if c.trials > 1 else None, fmt=STYLES[k // len(P.SERIES) % len(STYLES)][1],
+                      color=P.colour(k), capsize=3,
+                      label=f"\u00b1 1 std over {c.trials} seeds" if row == 0 and c.trials > 1 else None)
+    last.set_yticks(range(len(order)), [names[k] for k in order], fontsize=8)
+    last.yaxis.tick_right()
+    for tick, k in zip(last.yaxis.get_major_ticks(), order):
+        tick.label2.set_color(P.colour(k))
+    P.reference(last, PAPER_FINAL_MEAN_CM, paper, vertical=True)
+    t_last = sorted({int(c.samples[-1]) for _, c in items})
+    last.set_title(f"at the last evaluation (t = {', '.join(P.plain(t) for t in t_last)})", fontsize=9)
+    last.set_xlabel("mean $E^X$ over X* [cm]")
+    P.plain_ticks(last, "x", log=True)
+    last.grid(True, which="both", axis="x", alpha=0.25)
+    P.legend(last, loc="lower right")
     return fig
 
 

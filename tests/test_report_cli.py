@@ -54,3 +54,31 @@ def test_report_compares_runs_side_by_side(runs, tmp_path, capsys, monkeypatch):
     assert (tmp_path / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     table = (tmp_path / "table.md").read_text()
     assert table.count("(1 seeds)") == 2 and "| rls, beta 0.97 |" in table
+
+
+def test_many_runs_get_their_final_spread_beside_the_curves(tmp_path):
+    """Six runs: bands would hide each other, so the second panel lists the learners by their final mean,
+    each with ± 1 std over its seeds, and every curve has its own colour and marker."""
+    from bha.experiments import plots as P
+    from bha.experiments.compare import curves_figure
+
+    dirs = []
+    for k in range(6):
+        d = tmp_path / f"run{k}"
+        d.mkdir()
+        (d / "config.json").write_text(json.dumps({"format": "bha-run-v1", "kind": "babble", "plant": "cc", "babbling": {"radius": 0.04 + 0.01 * k}}))
+        final = [2.0, 1.0, 3.0, 0.5, 1.5, 2.5][k] / 100
+        trials = [{"samples": [0, 9000, 18000], "mean_m": [0.33, 0.05, final + dv]} for dv in (-0.001, 0.001)]
+        (d / "results.json").write_text(json.dumps({"trials": trials}))
+        dirs.append(d)
+    fig = curves_figure(dirs)
+    curves, last = fig.axes
+    fig.canvas.draw()
+    ranked = [t.label2.get_text() for t in last.yaxis.get_major_ticks()]
+    assert ranked == [f"LLM, d {0.04 + 0.01 * k:g}" for k in (3, 1, 4, 0, 5, 2)]  # best at the bottom, as the values rise
+    looks = {(line.get_color(), line.get_marker()) for line in curves.get_lines() if len(line.get_xdata()) and line.get_marker() != "None"}
+    assert len(looks) == 6 and min(len(line.get_xdata()) for line in curves.get_lines() if len(line.get_xdata())) >= 1
+    assert all(0 not in line.get_xdata() for line in curves.get_lines() if line.get_marker() != "None")  # t = 0 left out
+    legend = [t.get_text() for t in last.get_legend().get_texts()]
+    assert "\u00b1 1 std over 2 seeds" in legend and not curves.collections  # no bands on the curves
+    P.pyplot().close(fig)
