@@ -185,7 +185,13 @@ def rebuild(folder: str | Path, out: str | Path | None = None) -> Path:
     """:func:`write_html` of a finished folder under its lock (ValueError while a run writes into it)."""
     from bha.experiments.engine.run_folder import run_lock
 
-    with run_lock(folder):
+    import contextlib
+
+    with contextlib.ExitStack() as stack:
+        try:
+            stack.enter_context(run_lock(folder))
+        except ValueError as exc:  # the lock names the folder as a run's output; here it is the DIR given
+            raise ValueError("DIR: " + str(exc).removeprefix("out: ")) from None
         return write_html(folder, out)
 
 

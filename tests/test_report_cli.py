@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import os
+import subprocess
+import sys
 
 import pytest
 
@@ -82,3 +84,14 @@ def test_many_runs_get_their_final_spread_beside_the_curves(tmp_path):
     legend = [t.get_text() for t in last.get_legend().get_texts()]
     assert "\u00b1 1 std over 2 seeds" in legend and not curves.collections  # no bands on the curves
     P.pyplot().close(fig)
+
+
+def test_report_refuses_a_folder_a_run_is_writing(runs):
+    from bha.experiments.engine.run_folder import run_lock
+
+    folder = runs / "rls"
+    before = (folder / "report.html").stat().st_mtime_ns
+    with run_lock(folder):
+        out = subprocess.run([sys.executable, "-m", "bha.experiments.cli", "report", str(folder)], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and out.stderr.strip().startswith(f"bha report: error: DIR: {folder} is being written by another bha run (pid")
+    assert len(out.stderr.strip().splitlines()) == 1 and (folder / "report.html").stat().st_mtime_ns == before
