@@ -161,7 +161,7 @@ def plan(config: ReproduceConfig) -> list[tuple[str, float]]:
         stages.append((_trial_stage(tc), rounds * trial_work(tc, COSTS[p], batch=p == "cc")))
         film = FRAME_S * (120 + 1) if p == "twin" and config.videos else 0.0  # a frame per grid target, then the grid
         stages.append((_reevaluation_stage(p, config), reevaluation_work(tc, COSTS[p], batch=p == "cc") + film))
-    stages.append(("figures", 2.0))  # [s] plot_sec4, measured
+    stages.append(("figures", 3.0))  # [s] plot_sec4: 2.6 s of CPU (5.2 s wall at load 8.5, 2 cores; main job, 2026-12-18)
     if "twin" in config.plants and config.videos:
         for kind, kw in _video_kinds(config).items():
             stages.append((f"video {kind}", FRAME_S * expected_frames(_render_config(config, kind, **kw))))
