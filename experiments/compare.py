@@ -89,7 +89,7 @@ def curves_figure(dirs: list[Path], title: str | None = None) -> Any:
     many = len(items) > BANDS_UP_TO
     fig, axes = P.figure(2 if many else 1, title=title or P.run_title(
         f"Learning curves of {len(dirs)} runs", plants[0] if len(plants) == 1 else None,
-        "the learners listed on the right" if many else "learners as in the legend",
+        "learners as in the legend",
         ", ".join(labels(dirs)) if len(dirs) <= 4 else None), panel=(7.5, 5.5) if many else (8.0, 5.0))
     ax = axes[0, 0]
     names = _names(items)
@@ -105,22 +105,29 @@ def curves_figure(dirs: list[Path], title: str | None = None) -> Any:
     P.samples_axis(ax)
     span = "" if not start else f"{min(start):.0f}" if round(min(start)) == round(max(start)) else f"{min(start):.0f}-{max(start):.0f}"
     P.error_axis(ax, "mean $E^X$ over X* [cm]" + (f" (t = 0, not shown: {span} cm)" if start else ""))
-    ax.set_title(("mean over the seeds at each evaluation" if any(c.trials > 1 for _, c in items) else "at each evaluation")
-                 + ("; the learners as on the right (colour and marker)" if many else ""), fontsize=9)
+    ax.set_title("mean over the seeds at each evaluation" if any(c.trials > 1 for _, c in items) else "at each evaluation", fontsize=9)
     if not many:
         P.legend(ax, loc="upper right")
         return fig
+    # below the curves, every learner with its line and marker: colour alone repeats after 7 curves
+    P.legend(ax, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=7.5)
     last = axes[0, 1]
     order = sorted(range(len(items)), key=lambda k: items[k][1].mean[-1])
     for row, k in enumerate(order):
         c = items[k][1]
         last.errorbar([c.mean[-1] * 100], [row], xerr=[c.std[-1] * 100] if c.trials > 1 else None, fmt=STYLES[k // len(P.SERIES) % len(STYLES)][1],
                       color=P.colour(k), capsize=3,
-                      label=f"\u00b1 1 std over {c.trials} seeds" if row == 0 and c.trials > 1 else None)
+                      label=None)
     last.set_yticks(range(len(order)), [names[k] for k in order], fontsize=8)
     last.yaxis.tick_right()
+    last.yaxis.set_label_position("right")
+    last.set_ylabel("learner (best at the bottom)")
     for tick, k in zip(last.yaxis.get_major_ticks(), order):
         tick.label2.set_color(P.colour(k))
+    seeds = sorted({c.trials for _, c in items if c.trials > 1})
+    if seeds:  # a neutral handle: the bar means the same for every learner
+        last.errorbar([], [], xerr=[], fmt="o", color=P.GREY, capsize=3,
+                      label=f"\u00b1 1 std over {'/'.join(map(str, seeds))} seeds")
     P.reference(last, PAPER_FINAL_MEAN_CM, paper, vertical=True)
     t_last = sorted({int(c.samples[-1]) for _, c in items})
     last.set_title(f"at the last evaluation (t = {', '.join(P.plain(t) for t in t_last)})", fontsize=9)

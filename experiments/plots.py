@@ -23,6 +23,7 @@ PLANT_COLOURS = {"twin": BLUE, "cc": VERMILLION}
 PLANT_NAMES = {"twin": "MuJoCo twin", "cc": "CC plant"}
 TARGET_COLOUR, REACHED_COLOUR = VERMILLION, BLUE  # targets x* and reached positions x, in every figure and still
 PAPER_COLOUR = BLACK
+GREY = "#777777"  # what applies to every series alike (r = g = b: no hue to confuse)
 DPI = 110
 
 

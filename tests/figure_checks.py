@@ -27,7 +27,9 @@ def describe(fig: Any) -> dict[str, Any]:
         three_d = ax.name == "3d"
         if not ax.get_visible() or not (ax.axison or three_d):  # a 3-D panel draws its own axes
             continue
-        ticks = [t.get_text() for t in [*ax.get_xticklabels(which="both"), *ax.get_yticklabels(which="both")]]
+        # an axis of names (set_yticks(pos, labels)) is categorical, its labels words by design
+        named = {a for a, axis in (("x", ax.xaxis), ("y", ax.yaxis)) if _named(axis)}
+        ticks = [t.get_text() for a, get in (("x", ax.get_xticklabels), ("y", ax.get_yticklabels)) if a not in named for t in get(which="both")]
         if three_d:
             ticks += [t.get_text() for t in ax.get_zticklabels()]
         colours = set()
@@ -45,10 +47,19 @@ def describe(fig: Any) -> dict[str, Any]:
             "title": ax.get_title(), "xlabel": ax.get_xlabel(), "ylabel": ax.get_ylabel(),
             "zlabel": ax.get_zlabel() if three_d else None,
             "ticks": [t for t in ticks if t], "offsets": [ax.xaxis.get_offset_text().get_text(), ax.yaxis.get_offset_text().get_text()],
-            "colours": sorted(colours), "images": len(ax.images),
+            "colours": sorted(colours), "images": len(ax.images), "named_axes": sorted(named),
             "legend": [t.get_text() for t in legend.get_texts()] if legend is not None else None,
         })
     return {"title": fig._suptitle.get_text() if fig._suptitle is not None else "", "axes": axes}
+
+
+def _named(axis: Any) -> bool:
+    """Whether an axis's tick labels were given as text: a FixedFormatter (matplotlib < 3.10) or the
+    dictionary lookup Axis.set_ticklabels installs since."""
+    from matplotlib.ticker import FixedFormatter, FuncFormatter
+
+    fmt = axis.get_major_formatter()
+    return isinstance(fmt, FixedFormatter) or isinstance(fmt, FuncFormatter) and "_format_with_dict" in repr(fmt.func)
 
 
 def _grey(hex_colour: str) -> bool:

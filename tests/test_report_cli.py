@@ -11,6 +11,7 @@ import sys
 import pytest
 
 from bha.experiments.cli import main
+from figure_checks import describe, problems
 
 
 @pytest.fixture(scope="module")
@@ -83,6 +84,9 @@ def test_many_runs_get_their_final_spread_beside_the_curves(tmp_path):
     assert all(0 not in line.get_xdata() for line in curves.get_lines() if line.get_marker() != "None")  # t = 0 left out
     legend = [t.get_text() for t in last.get_legend().get_texts()]
     assert "\u00b1 1 std over 2 seeds" in legend and not curves.collections  # no bands on the curves
+    named = [t.get_text() for t in curves.get_legend().get_texts()]  # colours repeat after 7: the curves have their own legend
+    assert set(ranked) <= set(named) and any(n.startswith("paper: 1.93 cm") for n in named)
+    assert problems(describe(fig), must_name=("CC plant", "learners")) == []
     P.pyplot().close(fig)
 
 
