@@ -48,8 +48,11 @@ def run_title(what: str, plant: str | None = None, learner: str | None = None, r
 
 
 def run_name(folder: str | Path) -> str:
-    """A run's short name for titles: its folder and the folder above it ('main/20240101-1200')."""
+    """A run's short name for titles: its folder and the folder above it ('main/20240101-1200'). A
+    plant's subfolder without a config.json of its own (sec2/RUN/cc) is named by its run."""
     p = Path(folder).resolve()
+    if not (p / "config.json").is_file() and (p.parent / "config.json").is_file():
+        p = p.parent
     return f"{p.parent.name}/{p.name}" if p.parent.name else p.name
 
 

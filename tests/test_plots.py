@@ -75,3 +75,12 @@ def test_lines_join_only_evaluations_without_a_gap(x, joined):
 
 def test_tick_labels_are_plain_numbers():
     assert [P.plain(v) for v in (0.3, 2.0, 30.0, 20000.0, 1500.0, 0.0)] == ["0.3", "2", "30", "20\u2009000", "1\u2009500", "0"]
+
+
+def test_a_plants_subfolder_is_named_by_its_run(tmp_path):
+    run = tmp_path / "sec2" / "r1"
+    (run / "cc").mkdir(parents=True)
+    (run / "twin").mkdir()
+    (run / "config.json").write_text("{}")
+    (run / "twin" / "config.json").write_text("{}")  # a run of its own inside the run (the main job's babble trial)
+    assert [P.run_name(run / s) for s in ("", "cc", "twin")] == ["sec2/r1", "sec2/r1", "r1/twin"]
