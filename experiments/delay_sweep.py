@@ -52,10 +52,10 @@ class DelaySweepConfig:
             vals = getattr(self, name)
             if not vals or not all(isinstance(v, (int, float)) and math.isfinite(v) and v > 0 for v in vals):
                 raise ValueError(f"{name}: need a non-empty tuple of finite values > 0, got {vals!r}")
+        from bha.experiments.engine.limits import COUNT_MAX, RUNS_MAX, check_int
+
         for name in ("samples", "eval_every", "trials"):
-            v = getattr(self, name)
-            if int(v) != v or v < 1:
-                raise ValueError(f"{name}: need an integer >= 1, got {v!r}")
+            check_int(name, getattr(self, name), 1, RUNS_MAX if name == "trials" else COUNT_MAX)
         if not (math.isfinite(self.settle_s) and self.settle_s > 0):
             raise ValueError(f"settle_s: need a finite hold time > 0 s, got {self.settle_s!r}")
         if int(self.heldout) != self.heldout or self.heldout < 0:
@@ -153,6 +153,7 @@ def run_delay_sweep(
     bar: bool = False,
     backend: str = "processes",
     address: str | None = None,
+    runtime_env: dict[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """Every (rate, valve speed, trial) through the generic sweep (bha.experiments.sweep.run_sweep: its
     results.json/csv, plots and report.md in ``out``); then this preset's sweep.json, table.md and plots.
@@ -167,7 +168,7 @@ def run_delay_sweep(
     runs = preset_runs(config)
     names = [n for n, _ in runs[0].params]
     flat = run_sweep(runs, to_jsonable(config), names, out=out, backend=backend, workers=workers, address=address, resume=resume,
-                     bar=bar, plant="twin")
+                     bar=bar, plant="twin", runtime_env=runtime_env)
     n = config.trials
     settings = [(r, k) for r in config.rates_hz for k in config.valve_slowdowns]
     rows = [summary(r, k, flat[i * n : (i + 1) * n]) for i, (r, k) in enumerate(settings)]

@@ -33,9 +33,10 @@ def to_jsonable(obj: Any) -> Any:
     return obj
 
 
-def figure_png(fig: Any) -> bytes:
-    """A matplotlib figure as PNG bytes (laid out, 110 dpi), its title (the suptitle, else its only panel's
-    title) in the PNG's ``Title`` text chunk; the figure is closed."""
+def figure_png(fig: Any, **kwargs: Any) -> bytes:
+    """A matplotlib figure as PNG bytes (laid out, 110 dpi unless ``kwargs`` say otherwise), its title (the
+    suptitle, else its only panel's title) in the PNG's ``Title`` text chunk; the figure is closed, also
+    when rendering fails."""
     import io
 
     import matplotlib
@@ -43,14 +44,27 @@ def figure_png(fig: Any) -> bytes:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    title = " ".join(fig._suptitle.get_text().split()) if fig._suptitle is not None else ""  # one line, however wrapped
-    if not title and len(fig.axes) == 1:
-        title = fig.axes[0].get_title()
+    try:
+        title = " ".join(fig._suptitle.get_text().split()) if fig._suptitle is not None else ""  # one line, however wrapped
+        if not title and len(fig.axes) == 1:
+            title = fig.axes[0].get_title()
+        buf = io.BytesIO()
+        fig.tight_layout()
+        fig.savefig(buf, **{"format": "png", "dpi": 110, "metadata": {"Title": title, "Software": "bha"}, **kwargs})
+        return buf.getvalue()
+    finally:
+        plt.close(fig)
+
+
+def savefig_atomic(fig: Any, path: str | Path, **kwargs: Any) -> Path:
+    """``fig.savefig(path, **kwargs)``, atomically: the image is rendered in memory and written by
+    bha.io (a temporary name in the same folder, then a rename), so a kill leaves the old file or none."""
+    import io
+
+    path = Path(path)
     buf = io.BytesIO()
-    fig.tight_layout()
-    fig.savefig(buf, format="png", dpi=110, metadata={"Title": title, "Software": "bha"})
-    plt.close(fig)
-    return buf.getvalue()
+    fig.savefig(buf, format=kwargs.pop("format", path.suffix.lstrip(".") or "png"), **kwargs)
+    return atomic_write_bytes(path, buf.getvalue())
 
 
 def save_figure(fig: Any, out: Path | None, name: str) -> str | None:
