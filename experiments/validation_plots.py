@@ -80,14 +80,16 @@ def fig3(x: NDArray[np.float64], paper_std_cm: list[float], plant: str, out: Pat
     return P.save(fig, out, name)
 
 
-def rest(t: NDArray[np.float64], traces: list[NDArray[np.float64]], p2p: list[float], out: Path) -> str | None:
-    """The palm's distance from its last position [mm] at constant pressures, one line per posture."""
-    fig, ax = P.figure(1, title=_title("At rest under constant pressures", "twin", out), panel=(7.0, 3.8))
+def rest(t: NDArray[np.float64], traces: list[NDArray[np.float64]], p2p: list[float], out: Path, noise: bool = False) -> str | None:
+    """The palm's distance from its last position [mm], one line per posture: at constant pressures, or
+    (``noise``) held by the closed loop with sensor noise."""
+    what = "Held by the length controller, with sensor noise" if noise else "At rest under constant pressures"
+    fig, ax = P.figure(1, title=_title(what, "twin", out), panel=(7.0, 3.8))
     ax = ax[0, 0]
     for k, xs in enumerate(traces):
         ax.plot(t, np.linalg.norm(xs - xs[-1], axis=1) * 1e3, color=P.colour(k), label=f"posture {k + 1}: peak-to-peak {p2p[k]:.2g} mm")
-    P.finish(ax, "time after the pressure change [s]", "|palm \u2212 last position| [mm]")
-    return P.save(fig, out, "twin_rest.png")
+    P.finish(ax, "time since the closed loop took over [s]" if noise else "time after the pressure change [s]", "|palm \u2212 last position| [mm]")
+    return P.save(fig, out, f"twin_rest{'_noise' if noise else ''}.png")
 
 
 def hysteresis(loops: dict[str, dict[str, Any]], out: Path) -> str | None:
