@@ -171,29 +171,27 @@ def table1_after(config: Table1AfterConfig = Table1AfterConfig(), progress: Call
 
 
 def plot_table1_after(result: dict[str, Any], out: Path) -> str | None:
-    """Segment 3's entries: twin before, twin predicted after, paper before and after."""
-    import matplotlib
+    """Segment 3's entries: twin before, twin predicted after, paper before and after [cm]; and the changes
+    [mm], twin against paper, with Table I's 2.5 and 5 mm classes as labelled lines."""
+    from bha.experiments import plots as P
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from bha.experiments.engine.results import save_figure
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    title = P.run_title(f"Table I after {P.plain(result['samples'])} samples of babbling: max error "
+                        f"{result['max_error_m'] * 1e3:.1f} mm (not fitted to 'after')", "twin",
+                        "paper's learner (LLM, Table II)", P.run_name(out))
+    fig, axes = P.figure(2, title=title, panel=(5.2, 4.0))
     x = np.arange(15)
-    for ax, (name, scale) in zip(axes, (("length [cm]", 100.0), ("change [mm]", 1000.0))):
-        if scale == 100.0:
-            for key, style, label in (("twin_before", "o", "twin before"), ("predicted", "s", "twin after (predicted)"),
-                                      ("paper_before", "k+", "paper before"), ("paper", "kx", "paper after")):
-                ax.plot(x, np.ravel(result[key]) * scale, style, mfc="none", label=label)
-        else:
-            ax.bar(x - 0.2, np.ravel(result["predicted_change_m"]) * scale, 0.4, label="twin (predicted)")
-            ax.bar(x + 0.2, np.ravel(result["paper_change_m"]) * scale, 0.4, color="k", label="paper")
-            for y in (-5, -2.5, 2.5, 5):
-                ax.axhline(y, color="grey", lw=0.5, ls="--")
-        ax.set_xticks(x, [f"{r}/{i + 1}" for r in result["rows"] for i in range(3)], rotation=90, fontsize=7)
-        ax.set_ylabel(name)
-        ax.legend(fontsize=7)
-    fig.suptitle(f"Table I after {result['samples']} samples of babbling: max error {result['max_error_m'] * 1e3:.1f} mm (not fitted to 'after')")
-    fig.tight_layout()
-    return save_figure(fig, out, "twin_table1_after.png")
+    entries = [f"{r}/{i + 1}" for r in result["rows"] for i in range(3)]  # combination / bellow
+    lengths, changes = axes[0]
+    for k, (key, marker, label) in enumerate((("twin_before", "o", "twin before"), ("predicted", "s", "twin after (predicted)"),
+                                              ("paper_before", "+", "paper before"), ("paper", "x", "paper after"))):
+        colour = P.colour(k // 2) if k < 2 else P.PAPER_COLOUR
+        lengths.plot(x, np.ravel(result[key]) * 100, marker, mfc="none", color=colour, label=label)
+    changes.bar(x - 0.2, np.ravel(result["predicted_change_m"]) * 1e3, 0.4, color=P.BLUE, label="twin (predicted)")
+    changes.bar(x + 0.2, np.ravel(result["paper_change_m"]) * 1e3, 0.4, color=P.PAPER_COLOUR, label="paper")
+    for y in (-5, -2.5, 2.5, 5):
+        changes.axhline(y, color=P.GREY, lw=0.6, ls="--", label="\u00b1 2.5 and \u00b1 5 mm" if y == 2.5 else None)
+    for ax, ylabel, what in ((lengths, "length [cm]", "segment 3, Table I entries"), (changes, "change after \u2212 before [mm]", "change")):
+        ax.set_xticks(x, entries, rotation=90, fontsize=7)
+        ax.set_title(what, fontsize=9)
+        P.finish(ax, "chamber combination / bellow", ylabel, ticks="y")
+    return P.save(fig, out, "twin_table1_after.png")

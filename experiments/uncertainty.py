@@ -158,27 +158,29 @@ def uncertainty(config: UncertaintyConfig = UncertaintyConfig(), progress: Calla
 
 
 def plot_indices(result: dict[str, Any], out: Any, top: int = 8) -> str | None:
-    """Total indices of the ``top`` factors of each output (one panel per output)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from bha.experiments.engine.results import save_figure
+    """Morris indices of the ``top`` factors of each output (one panel per output, the nominal value and
+    its 5-95 % band in the panel's title)."""
+    from bha.experiments import plots as P
 
     names = list(result["outputs"])
     cols = 4
-    fig, axes = plt.subplots((len(names) + cols - 1) // cols, cols, figsize=(16, 3.2 * ((len(names) + cols - 1) // cols)))
+    rows = (len(names) + cols - 1) // cols
+    fig, axes = P.figure(cols, rows, title=P.run_title(f"Sensitivity of the validation numbers: Morris screening over {len(result['parameters'])} "
+                                                       "parameters", "twin", "no learner", P.run_name(out)), panel=(4.0, 3.2))
     for ax, name in zip(np.ravel(axes), names):
         o = result["outputs"][name]
         best = sorted(o["indices"].items(), key=lambda kv: -kv[1]["total"])[:top]
         labels = [k.split(".", 1)[1].replace("segments[*].", "") for k, _ in best][::-1]
-        ax.barh(labels, [v["total"] for _, v in best][::-1], color="tab:orange", label="total")
-        ax.barh(labels, [v["first"] for _, v in best][::-1], color="tab:blue", label="first")
+        ax.barh(range(len(best)), [v["total"] for _, v in best][::-1], color=P.ORANGE, label="total: (\u03bc\u00b2 + \u03c3\u00b2) / 12V")
+        ax.barh(range(len(best)), [v["first"] for _, v in best][::-1], color=P.BLUE, label="first: \u03bc\u00b2 / 12V")
+        ax.set_yticks(range(len(best)), labels, fontsize=6)
         ax.set_title(f"{name}: {o['nominal']:.3g} [{o['p05']:.3g}, {o['p95']:.3g}]", fontsize=8)
-        ax.tick_params(labelsize=6)
+        if not any(v["total"] > 0 for _, v in best):  # a constant output: an empty panel would look like a failed plot
+            ax.text(0.5, 0.5, "no variation over the sample", transform=ax.transAxes, ha="center", fontsize=8, color=P.GREY)
+            ax.set_xlim(0, 1)
+        ax.set_xlim(left=0)
+        # estimates from Morris' mu and sigma (module docstring): few trajectories can put them above 1
+        P.finish(ax, "index from Morris \u03bc, \u03c3", "parameter", ticks="x", loc="lower right")
     for ax in np.ravel(axes)[len(names):]:
-        ax.axis("off")
-    np.ravel(axes)[0].legend(fontsize=7)
-    fig.tight_layout()
-    return save_figure(fig, out, "twin_uncertainty.png")
+        ax.remove()
+    return P.save(fig, out, "twin_uncertainty.png")

@@ -84,3 +84,40 @@ def test_a_plants_subfolder_is_named_by_its_run(tmp_path):
     (run / "config.json").write_text("{}")
     (run / "twin" / "config.json").write_text("{}")  # a run of its own inside the run (the main job's babble trial)
     assert [P.run_name(run / s) for s in ("", "cc", "twin")] == ["sec2/r1", "sec2/r1", "r1/twin"]
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """The figures a plot function hands to plots.save, described (tests/figure_checks.py) instead of written."""
+    seen = []
+
+    def record(fig, out, name):
+        seen.append((name, describe(fig)))
+        P.pyplot().close(fig)
+        return name
+
+    monkeypatch.setattr(P, "save", record)
+    return seen
+
+
+def test_the_validation_figures_explain_themselves(drawn, tmp_path):
+    """Table I after, the Morris screening and the closed-loop rest, from made-up results (their runs take
+    minutes): each passes the checks the main job's figures pass."""
+    from bha.experiments import validation_plots
+    from bha.experiments.table1_after import plot_table1_after
+    from bha.experiments.uncertainty import plot_indices
+
+    rng = np.random.default_rng(0)
+    table = {k: (0.2 + 0.02 * rng.random((5, 3))).tolist() for k in ("twin_before", "predicted", "paper_before", "paper")}
+    change = {k: (0.004 * rng.standard_normal((5, 3))).tolist() for k in ("predicted_change_m", "paper_change_m")}
+    plot_table1_after({"samples": 90000, "max_error_m": 0.0031, "rows": ["000", "100", "110", "111", "010"], **table, **change}, tmp_path)
+    outputs = {f"out{j}": {"nominal": 1.0, "p05": 0.8, "p95": 1.3,
+                           "indices": {f"group.p{i}": {"total": 0.1 * i + 0.01 * j, "first": 0.05 * i} for i in range(10)}} for j in range(5)}
+    plot_indices({"outputs": outputs, "parameters": [{}] * 10}, tmp_path)
+    t = np.arange(10) * 0.2 + 60.0
+    validation_plots.rest(t, [rng.random((10, 3)) * 1e-4 for _ in range(2)], [0.1, 0.2], tmp_path, noise=True)
+    assert [n for n, _ in drawn] == ["twin_table1_after.png", "twin_uncertainty.png", "twin_rest_noise.png"]
+    bad = {n: problems(d, must_name=("twin",)) for n, d in drawn}
+    assert not any(bad.values()), bad
+    assert "\u00b1 2.5 and \u00b1 5 mm" in drawn[0][1]["axes"][1]["legend"]
+    assert len(drawn[1][1]["axes"]) == 5 and all(ax["xlabel"] == "index from Morris \u03bc, \u03c3" for ax in drawn[1][1]["axes"])  # the empty 6th-8th panels removed
