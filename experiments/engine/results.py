@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from bha.io import atomic_savez, atomic_write_json, atomic_write_text
+from bha.io import atomic_savez, atomic_write_bytes, atomic_write_json, atomic_write_text
 
 
 def to_jsonable(obj: Any) -> Any:
@@ -33,12 +33,33 @@ def to_jsonable(obj: Any) -> Any:
     return obj
 
 
+def figure_png(fig: Any, **kwargs: Any) -> bytes:
+    """A matplotlib figure as PNG bytes (laid out, 110 dpi unless ``kwargs`` say otherwise), its title (the
+    suptitle, else its only panel's title) in the PNG's ``Title`` text chunk; the figure is closed, also
+    when rendering fails."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    try:
+        title = " ".join(fig._suptitle.get_text().split()) if fig._suptitle is not None else ""  # one line, however wrapped
+        if not title and len(fig.axes) == 1:
+            title = fig.axes[0].get_title()
+        buf = io.BytesIO()
+        fig.tight_layout()
+        fig.savefig(buf, **{"format": "png", "dpi": 110, "metadata": {"Title": title, "Software": "bha"}, **kwargs})
+        return buf.getvalue()
+    finally:
+        plt.close(fig)
+
+
 def savefig_atomic(fig: Any, path: str | Path, **kwargs: Any) -> Path:
     """``fig.savefig(path, **kwargs)``, atomically: the image is rendered in memory and written by
     bha.io (a temporary name in the same folder, then a rename), so a kill leaves the old file or none."""
     import io
-
-    from bha.io import atomic_write_bytes
 
     path = Path(path)
     buf = io.BytesIO()
@@ -47,24 +68,19 @@ def savefig_atomic(fig: Any, path: str | Path, **kwargs: Any) -> Path:
 
 
 def save_figure(fig: Any, out: Path | None, name: str) -> str | None:
-    """Save a matplotlib figure as ``out/name`` atomically (:func:`savefig_atomic`) and close it.
-
-    Returns the path written, or None when ``out`` is None (the figure is only closed).
+    """Save a matplotlib figure as ``out/name`` atomically (bha.io: a temporary file, then a rename) and close
+    it (:func:`figure_png`). Returns the path written, or None when ``out`` is None (the figure is only closed).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     if out is None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
         plt.close(fig)
         return None
     path = Path(out) / name
-    fig.tight_layout()
-    try:
-        savefig_atomic(fig, path, dpi=110)
-    finally:
-        plt.close(fig)
+    atomic_write_bytes(path, figure_png(fig))
     return str(path)
 
 
