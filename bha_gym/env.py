@@ -196,6 +196,12 @@ class BHAReachEnv(gym.Env):
                 self._view = CCView(self.plant, self.width, self.height, max_reach(self.ranges, self.plant.geometry))
         return self._view.frame(self._target, np.asarray(self._last.x, dtype=np.float64))
 
+    def __getstate__(self) -> dict[str, Any]:
+        # The renderer holds an OpenGL context (and modules); drop it, render() rebuilds it on the next frame.
+        state = self.__dict__.copy()
+        state["_view"] = None
+        return state
+
     def close(self) -> None:
         if self._view is not None:
             self._view.close()

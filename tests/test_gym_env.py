@@ -243,6 +243,31 @@ def test_render_twin_returns_an_rgb_frame(tmp_path):
     assert r["std"] > 5 and r["moved"] > 0  # not blank, and it shows the trunk moving
 
 
+def test_twin_env_pickles_after_render(tmp_path):
+    """The made env pickles after a frame (the renderer is dropped and rebuilt), and the copy goes on
+    exactly as the original: same observation after the same action, same next frame."""
+    code = textwrap.dedent(
+        """
+        import json, pickle, gymnasium, numpy as np
+        e = gymnasium.make("bha.gym:BHAReach-v0", render_mode="rgb_array", width=64, height=48)
+        e.reset(seed=3)
+        e.render()
+        c = pickle.loads(pickle.dumps(e))
+        a = np.linspace(-1, 1, 9, dtype=np.float32)
+        o1, o2 = e.step(a)[0], c.step(a)[0]
+        same = all(np.array_equal(o1[k], o2[k]) for k in o1)
+        f1, f2 = e.render(), c.render()
+        print(json.dumps({"same_obs": same, "same_frame": bool(np.array_equal(f1, f2)), "std": float(f2.std())}))
+        """
+    )
+    out = _fresh_python(code, tmp_path)
+    if out.returncode != 0 and NO_GL in out.stderr:
+        pytest.skip(f"no OpenGL backend: {out.stderr.strip().splitlines()[-1]}")
+    assert out.returncode == 0, out.stderr[-3000:]
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert r == {"same_obs": True, "same_frame": True, "std": r["std"]} and r["std"] > 5
+
+
 def test_baseline_policy_reaches_on_the_cc_plant():
     from bha.gym.baseline import FeedbackPolicy, baseline_learner
 
