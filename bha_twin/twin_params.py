@@ -40,17 +40,19 @@ class SectionParams:
                                    "potentiometers outside the actuators); the CC radius b is the cables' (fitted to their readings); "
                                    "an eyelet block of 3-12 mm", 0.003, 0.012)
     fold_depth: float = param(0.008, "m", "assume", "crest-to-root depth of the corrugation; a bellow's effective pressure radius "
-                              "is at mid-depth; 5-12 mm for a printed bellow of this size", 0.005, 0.012)
+                              "is at mid-depth; 6-10 mm for a printed bellow of this size (with the other mass-budget ranges: the trunk stays "
+                              "within the paper's 1.8 kg total at every corner)", 0.006, 0.010)
     fold_pitch: float = param(0.010, "m", "assume", "axial pitch of the folds: the developed wall length (mass) and the drawing; "
-                              "8-14 mm", 0.008, 0.014)
+                              "9-13 mm", 0.009, 0.013)
     core_radius: float = param(0.015, "m", "assume", "the chambers' inner wall (the central channel of the upper segments' hoses); "
                                "8-25 mm", 0.008, 0.025)
     web_width: float = param(0.004, "m", "assume", "the gap between neighbouring chambers, their two side walls included; 2-8 mm",
                              0.002, 0.008)
-    wall_thickness: float = param(0.0008, "m", "assume", "the laser-sintered walls (the mass budget only); 0.5-1.2 mm", 0.0005, 0.0012)
+    wall_thickness: float = param(0.0008, "m", "assume", "the laser-sintered walls (the mass budget only); 0.6-0.9 mm: "
+                                  "thicker, with deep, tight folds and heavy plates, the trunk alone would outweigh the paper's 1.8 kg", 0.0006, 0.0009)
     density: float = param(930.0, "kg/m^3", "pa12", "part density of laser-sintered PA 12")
     plate_mass: float = param(0.08, "kg", "assume", "each segment's top plate with its fittings, eyelets and hose ends; "
-                              "0.05-0.12 kg", 0.05, 0.12)
+                              "0.05-0.10 kg", 0.05, 0.10)
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,24 @@ def test_variant_sets_the_values_and_derives_segments() -> None:
     assert log.value(0.5) == pytest.approx(np.sqrt(log.low * log.high))
 
 
+def test_every_corner_of_the_mass_budget_leaves_the_wrist_a_mass() -> None:
+    """The section's ranges must be jointly consistent with the paper's 1.8 kg: a variant whose trunk
+    alone outweighs it cannot be built (a full run once failed on such a corner)."""
+    import itertools
+
+    from bha.twin.section import wrist_mass
+
+    fs = factors()
+    mass = [i for i, f in enumerate(fs) if f.name.startswith("params.section.")]
+    assert len(mass) >= 5
+    lightest = np.inf
+    for corner in itertools.product((0.0, 1.0), repeat=len(mass)):
+        point = np.full(len(fs), 0.5)
+        point[mass] = corner
+        lightest = min(lightest, wrist_mass(variant(point, fs).config.params))
+    assert lightest > 0.05  # kg: every corner leaves the wrist and gripper at least 50 g
+
+
 def test_indices_are_the_sobol_indices_of_a_linear_model() -> None:
     from SALib.sample import morris
 
