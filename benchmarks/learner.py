@@ -19,6 +19,8 @@ spinning BLAS thread pool.
   and on both held-out sets (``bha.experiments.babble.babble_trial``), after the modules are imported;
   fastest of ``repeats`` (3). Target (issue 10) <= 5 s on one core. ``cc_trial_cpu_s`` and
   ``cc_trial_wall_s`` list every repeat.
+* cc_trial_range_aware_s: the same trial with range-aware commands (``--range-aware``,
+  bha.learning.range_aware), fastest of 3; target (issue 23) <= 10 s, at most twice ``cc_trial_s``.
 * reference_s: CPU seconds of a fixed Python + small-numpy workload (:func:`reference_s`), measured
   first: how fast the shared machine was during this benchmark.
 * cc_trial_plant_s: CPU seconds spent inside the plant's step/settle calls in one further,
@@ -139,12 +141,14 @@ class _TimedPlant:
         return self._timed(self._p.settle_many, q_star, seconds)
 
 
-def bench_cc_trial(samples: int = 90_000, repeats: int = 3) -> dict[str, Any]:
-    """CPU time of one full CC trial, fastest of ``repeats`` (see module docstring), and the plant's share."""
+def bench_cc_trial(samples: int = 90_000, repeats: int = 3, range_aware: bool = False) -> dict[str, Any]:
+    """CPU time of one full CC trial, fastest of ``repeats`` (see module docstring), and the plant's share;
+    ``range_aware``: the same trial deploying range-aware commands (keys ``cc_trial_range_aware_*``)."""
     from bha.experiments.babble import TrialConfig, babble_trial
+    from bha.learning.goal_babbling import BabblingConfig
     from bha.twin.plants import make_plant
 
-    cfg = TrialConfig(plant="cc", samples=samples, trials=1, heldout=500)
+    cfg = TrialConfig(plant="cc", samples=samples, trials=1, heldout=500, babbling=BabblingConfig(range_aware=range_aware))
     make_plant("cc")  # imports (scipy, the range data) are paid once per process, not per trial
     results = []
     best, cpu, wall = _best(lambda: results.append(babble_trial(cfg, lambda seed: make_plant("cc", seed=seed), 0)), repeats)
@@ -154,6 +158,9 @@ def bench_cc_trial(samples: int = 90_000, repeats: int = 3) -> dict[str, Any]:
         timed.append(_TimedPlant(make_plant("cc", seed=seed)))
         return timed[-1]
 
+    if range_aware:
+        return {"cc_trial_range_aware_s": best, "cc_trial_range_aware_cpu_s": cpu, "cc_trial_range_aware_wall_s": wall,
+                "cc_trial_range_aware_final_mean_m": results[-1].mean[-1]}
     babble_trial(cfg, factory, 0)
     p = timed[-1]
     return {
@@ -186,9 +193,10 @@ def _measure() -> dict[str, Any]:
     out: dict[str, Any] = {"reference_s": reference_s()}
     out.update(bench_updates())
     out.update(bench_cc_trial())
+    out.update(bench_cc_trial(range_aware=True))
     out["timing"] = ("process CPU time of the single-threaded loop (OPENBLAS_NUM_THREADS=1), fastest of 3 repeats "
                      "(= wall time on a dedicated core); *_wall and cc_trial_wall_s are wall times, longer when other jobs share the cores")
-    out["meets_target"] = bool(out["cc_trial_s"] <= 5.0 and out["updates_per_s"] >= 40_000)
+    out["meets_target"] = bool(out["cc_trial_s"] <= 5.0 and out["updates_per_s"] >= 40_000 and out["cc_trial_range_aware_s"] <= 10.0)
     return out
 
 

@@ -26,7 +26,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from bha.learning.averaging import ParameterAverage
-from bha.learning.range_aware import NEIGHBOURS, ObservedSamples, RangeAwareMap
+from bha.learning.hull import FlatHullError
+from bha.learning.observed import ObservedRanges
+from bha.learning.range_aware import RESERVOIR, RangeAwareMap, RangeAwareSettings
 from bha.learning.regressor import Regressor
 from bha.learning.paths import GOAL, Exploration
 from bha.learning.perturbation import Perturbation
@@ -69,6 +71,15 @@ class BabblingConfig:
     # Deploy g's commands moved into the ranges observed so far, with a forward model fitted to the
     # executed samples (bha.learning.range_aware; False = paper: commands outside Q are projected by the plant).
     range_aware: bool = False
+    # how (bha.learning.range_aware.RangeAwareSettings, chosen on seeds 5-7, learning/README.md "Range-aware
+    # commands"): executed samples kept, postures per forward fit, damping lam, trust radius (x the fit's
+    # neighbourhood radius), Gauss-Newton steps, hull shrink (x the length spread)
+    range_reservoir: int = RESERVOIR
+    range_neighbours: int = RangeAwareSettings.neighbours
+    range_damping: float = RangeAwareSettings.damping
+    range_trust: float = RangeAwareSettings.trust
+    range_iterations: int = RangeAwareSettings.iterations
+    range_shrink: float = RangeAwareSettings.shrink
 
     def __post_init__(self) -> None:
         for name in ("delta_psi", "delta_q", "radius", "rate"):
@@ -97,6 +108,16 @@ class BabblingConfig:
             raise ValueError(f"rls_prior: need a finite value > 0, got {self.rls_prior!r}")
         if self.average is not None and not (math.isfinite(self.average) and 0.0 < self.average <= 1.0):
             raise ValueError(f"average: need None or a fraction 0 < c <= 1, got {self.average!r}")
+        self.range_settings()  # raises ValueError naming a bad range_* field
+        if int(self.range_reservoir) != self.range_reservoir or self.range_reservoir <= self.range_neighbours:
+            raise ValueError(f"range_reservoir: need an integer > range_neighbours ({self.range_neighbours}), got {self.range_reservoir!r}")
+
+    def range_settings(self) -> RangeAwareSettings:
+        """The range-aware deployment's settings (bha.learning.range_aware)."""
+        try:
+            return RangeAwareSettings(self.range_neighbours, self.range_damping, self.range_trust, self.range_iterations, self.range_shrink)
+        except ValueError as exc:
+            raise ValueError(f"range_{exc}") from None
 
     def make_regressor(self, center: ArrayLike, offset: ArrayLike) -> "Regressor":
         """The configured inverse estimate, constant ``offset`` with its first local model at ``center``."""
@@ -159,13 +180,14 @@ class GoalBabbler:
         self.config = config
         self.record_every = int(record_every)
         rng_path, rng_noise = rng.spawn(2)
+        rng_reservoir = rng.spawn(1)[0] if config.range_aware else None  # a third stream: babbling's two are unchanged
         obs = plant.reset()
         self.q_home = np.asarray(plant.q_home, dtype=np.float64).copy()
         self.psi_home = psi_point(obs.x)
         self._llm = config.make_regressor(self.psi_home, self.q_home)  # the inverse estimate g (bha.learning.regressor)
         self._pending: tuple | None = None  # the last sample's update, applied with the next prediction (see llm)
         self._average = None if config.average is None else ParameterAverage(config.average)
-        self._samples = ObservedSamples(self.q_home.size) if config.range_aware else None
+        self._samples = ObservedRanges(self.q_home.size, config.range_reservoir, rng_reservoir) if rng_reservoir is not None else None
         self.exploration = Exploration(
             targets_psi, self.psi_home, self.q_home, config.delta_psi, config.delta_q, config.p_home, rng_path
         )
@@ -201,8 +223,12 @@ class GoalBabbler:
         g = self.llm
         if self._average is not None:
             g = self._average.apply(g)  # type: ignore[arg-type]
-        if self._samples is not None and self._samples.n > NEIGHBOURS:  # enough samples for one forward fit
-            return RangeAwareMap(g, self._samples.q, self._samples.x)  # type: ignore[return-value]
+        s = self._samples
+        if s is not None and len(s.q) > self.config.range_neighbours:  # enough samples for one forward fit
+            try:
+                return RangeAwareMap(g, s.q, s.x, s.hull_points(), s.spread(), self.config.range_settings())  # type: ignore[return-value]
+            except FlatHullError:  # the postures span no volume yet: no observed ranges to move commands into
+                return g
         return g
 
     def _apply_pending(self) -> None:
@@ -257,7 +283,7 @@ class GoalBabbler:
             self._pending = (psi_t, q_t, w, rate)
             self.stats.weight_sum += w
             if self._samples is not None:
-                self._samples.append(q_t, np.asarray(obs.x, dtype=np.float64))
+                self._samples.append(q_t, np.asarray(obs.x, dtype=np.float64), mode != GOAL)
         self._prev_target = target
         self._prev_psi = psi_t
         self._prev_q = q_t

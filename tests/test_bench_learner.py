@@ -16,5 +16,11 @@ def test_bench_cc_trial_reports_the_fastest_cpu_repeat_and_the_plant_share():
     assert 0 < r["cc_trial_plant_s"] < max(r["cc_trial_cpu_s"]) * 2 and r["cc_plant_step_us"] > 0
 
 
+def test_bench_cc_trial_times_the_range_aware_trial_under_its_own_keys():
+    r = bench_cc_trial(samples=400, repeats=1, range_aware=True)
+    assert set(r) == {"cc_trial_range_aware_s", "cc_trial_range_aware_cpu_s", "cc_trial_range_aware_wall_s", "cc_trial_range_aware_final_mean_m"}
+    assert r["cc_trial_range_aware_s"] == r["cc_trial_range_aware_cpu_s"][0] > 0
+
+
 def test_reference_workload_is_timed():
     assert 0 < reference_s(repeats=1) < 60
