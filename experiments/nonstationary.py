@@ -58,6 +58,7 @@ class NonstationaryConfig:
     eval_every: int = 9_000  # evaluation interval [samples], [paper] IV-A
     trials: int = 3  # independent trials, [paper] V-B
     seed: int = 0  # master seed; trial seeds by bha.experiments.engine.parallel.trial_seeds
+    seeds: int = 1  # master seeds seed, seed + 1, ..., each with ``trials`` trials (trial_seed_list); the summary pools them all
     condition_every: int = 1  # apply the condition every n samples (CC hull rebuild ~100 us)
     settle_s: float = 20.0  # evaluation hold [s], [paper] IV-A
     growth_step: float = 0.005  # gamma quantisation of the twin's scaled models [1]
@@ -71,7 +72,7 @@ class NonstationaryConfig:
             raise ValueError(f"experiment: choose one of {', '.join(EXPERIMENTS)}, got {self.experiment!r}")
         if self.plant not in PLANTS:
             raise ValueError(f"plant: choose one of {', '.join(PLANTS)}, got {self.plant!r}")
-        for name in ("samples", "onset", "eval_every", "trials", "condition_every"):
+        for name in ("samples", "onset", "eval_every", "trials", "seeds", "condition_every"):
             v = getattr(self, name)
             if int(v) != v or v < 1:
                 raise ValueError(f"{name}: need a positive integer, got {v!r}")
@@ -92,9 +93,20 @@ class NonstationaryConfig:
         if self.experiment == "fig10a":
             return Nonstationarity(shrinking=ShrinkingRanges(ramp=ramp))
         if self.experiment == "fig10b":
-            drift_seed = int(np.random.SeedSequence([trial_seed, 10_2]).generate_state(1)[0])
-            return Nonstationarity(drift=SensorDrift.from_seed(drift_seed, ramp=ramp, units=self.drift_units))
+            return Nonstationarity(drift=SensorDrift.from_seed(_drift_seed(trial_seed), ramp=ramp, units=self.drift_units))
         return Nonstationarity(growth=Growth(ramp=ramp))
+
+    def trial_seed_list(self) -> list[int]:
+        """The seeds of every trial: ``trials`` per master seed seed, ..., seed + seeds - 1 (the first ``trials``
+        are those of a single-seed run)."""
+        from bha.experiments.engine.parallel import trial_seeds
+
+        return [s for m in range(self.seed, self.seed + self.seeds) for s in trial_seeds(m, self.trials)]
+
+    @property
+    def n_trials(self) -> int:
+        """Trials over all master seeds."""
+        return self.trials * self.seeds
 
     def eval_points(self) -> list[int]:
         pts = list(range(0, self.samples, self.eval_every))
@@ -159,6 +171,7 @@ class NonstationaryTrial(Trial):
         self.samples, self.points, self.resume_s = config.samples, set(config.eval_points()), config.settle_s
         self.curves: dict[str, dict[str, list]] = {b: {k: [] for k in ("samples", "mean", "median", "max", "errors", "failure_corr")} for b in ("on", "off")}
         self.gammas: list[float] = []
+        self.off_other_reading: dict[str, Any] | None = None  # fig10b on the CC plant: learning off at T under the other reading
 
     def learner(self) -> GoalBabbler:
         plant = nonstationary_plant(self.config, self.seed)
@@ -194,6 +207,8 @@ class NonstationaryTrial(Trial):
             for k, v in (("samples", t), ("mean", float(e.mean())), ("median", float(np.median(e))), ("max", float(e.max())), ("errors", e),
                          ("failure_corr", float(pf.failure_corr) if np.isfinite(pf.failure_corr) else float("nan"))):
                 c[k].append(v)
+            if name == "off" and t == self.config.samples and self.config.experiment == "fig10b" and self.config.plant == "cc":
+                self.off_other_reading = other_reading_error(self.config, self.seed, b, self.X)
             if self.say is not None:
                 self.say(f"{self.config.experiment} {self.config.plant} trial {self.index} seed {self.seed} {name} t={t}: mean {e.mean() * 100:.2f} cm, "
                          f"median {np.median(e) * 100:.2f} cm, max {e.max() * 100:.2f} cm (gamma {g:.3f})")
@@ -229,7 +244,26 @@ def nonstationary_trial(config: NonstationaryConfig, index: int, seed: int, grid
         out[name] = {k: (np.array(v).tolist() if k == "errors" else v) for k, v in curves[name].items()}
     if config.experiment == "fig10b":
         out["drift"] = {"gain": trial.ns.drift.gain.tolist(), "offset_m": trial.ns.drift.offset.tolist()}
+        if trial.off_other_reading is not None:
+            out["off_other_reading"] = trial.off_other_reading
     return out
+
+
+def other_reading_error(config: NonstationaryConfig, seed: int, off: GoalBabbler, X: NDArray[np.float64]) -> dict[str, Any]:
+    """Fig. 10b on the stateless CC plant: the learning-off map at T evaluated under the same trial's drift
+    draw read in the other units ("range" beside the default "cm", else "cm"), at full strength; a fresh
+    plant, so the run itself is untouched. learning/README.md, "Drift at the paper's strength"."""
+    units = "range" if config.drift_units != "range" else "cm"
+    drift = Nonstationarity(drift=SensorDrift.from_seed(_drift_seed(seed), ramp=Ramp(config.onset, config.samples), units=units))
+    plant = nonstationary_plant(config, seed)
+    plant.set_condition(drift.condition_at(config.samples))
+    r = evaluate(off.estimate, plant, X, seconds=config.settle_s)
+    return {"units": units, "mean_m": float(np.linalg.norm(r.x - r.x_star, axis=1).mean())}
+
+
+def _drift_seed(trial_seed: int) -> int:
+    """The seed of a fig10b trial's drift draw s, o."""
+    return int(np.random.SeedSequence([trial_seed, 10_2]).generate_state(1)[0])
 
 
 def run_inputs(config: NonstationaryConfig) -> dict[str, Path]:

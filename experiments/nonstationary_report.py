@@ -50,13 +50,26 @@ def claims(config: NonstationaryConfig, trials: list[dict]) -> list[Claim]:
         out.append(Claim("ongoing learning reduces the mean error after the onset (mean at T < mean at T_s)", on_mean < at_s_mean, f"{cm(on_mean)} at T vs {cm(at_s_mean)} at T_s"))
         out.append(Claim("learning off: the error increases after T_s (mean at T > mean at T_s)", off_mean > at_s_mean, f"{cm(off_mean)} at T vs {cm(at_s_mean)} at T_s"))
     elif config.experiment == "fig10b":
-        out.append(Claim("learning on approximately stabilises the error (mean at T < 2 x mean at T_s)", on_mean < 2 * at_s_mean, f"{cm(on_mean)} at T vs {cm(at_s_mean)} at T_s"))
+        out.append(Claim("learning on approximately stabilises the error (mean at T < 1.5 x mean at T_s)", on_mean < 1.5 * at_s_mean, f"{cm(on_mean)} at T vs {cm(at_s_mean)} at T_s"))
         out.append(Claim("learning off: the error increases significantly (off mean at T > 2 x mean at T_s)", off_mean > 2 * at_s_mean, f"{cm(off_mean)} at T vs {cm(at_s_mean)} at T_s; paper: 8-10 cm"))
+        if config.drift_units == "cm":
+            lo, hi = fig10b_band(len(trials))
+            out.append(Claim(f"learning off at T in the band of a {len(trials)}-trial mean of the cm reading ({lo * 100:.0f}-{hi * 100:.0f} cm)",
+                             lo <= off_mean <= hi, f"{cm(off_mean)} over {len(trials)} trial(s); paper: 8-10 cm"))
     else:
         out.append(Claim("growth with learning off degrades toward the initial error (off mean at T >= 50 % of the t = 0 error)", off_mean >= 0.5 * init_mean, f"off {cm(off_mean)} at T vs {cm(init_mean)} at t = 0"))
         out.append(Claim("learning on: the median error decreases during growth (median at T < median at T_s)", on_med < at_s_med, f"{cm(on_med)} at T vs {cm(at_s_med)} at T_s"))
     out.append(Claim("(info) median at T, on vs off", None, f"on {cm(on_med)} vs off {cm(off_med)}"))
     return out
+
+
+def fig10b_band(trials: int) -> tuple[float, float]:
+    """[m] where the mean of learning off at T over ``trials`` trials of Fig. 10b's cm reading lies when the model
+    is right: 5-15 cm for fewer than 15 trials (one seed's 3), 7-13 cm from 15 (5 seeds x 3). Learning off at T
+    is 10.5 +- 3.7 cm per trial over 3 x 40 drift draws (python -m studies.drift_readings, learning/README.md),
+    so a 3-trial mean has a spread of 2.2 cm (the paper's 8-10 cm holds for about a quarter of the seeds) and a
+    15-trial mean of 1.0 cm; each band is wider than 2 of these spreads around 10.5 cm."""
+    return (0.07, 0.13) if trials >= 15 else (0.05, 0.15)
 
 
 def summary(config: NonstationaryConfig, trials: list[dict]) -> dict[str, Any]:
@@ -71,6 +84,12 @@ def summary(config: NonstationaryConfig, trials: list[dict]) -> dict[str, Any]:
         res[f"{key}_at_Ts_m"] = float(np.mean([t["on"][key][i_s] for t in trials]))
         res[f"{key}_at_0_m"] = float(np.mean([t["on"][key][0] for t in trials]))
     res["wall_s"] = [t["wall_s"] for t in trials]
+    res["trials"], res["seeds"] = len(trials), [t["seed"] for t in trials]
+    other = [t["off_other_reading"] for t in trials if "off_other_reading" in t]
+    if other and len(other) == len(trials):
+        v = [o["mean_m"] for o in other]
+        res["off_mean_at_T_other_reading_m"] = {"units": other[0]["units"], "mean": float(np.mean(v)), "min": float(np.min(v)),
+                                                "max": float(np.max(v)), "per_trial": v}
     return res
 
 
@@ -163,6 +182,9 @@ def report_md(experiment: str, runs: dict[str, tuple[NonstationaryConfig, list[d
             lines.append(f"| learning {branch} | " + " | ".join(f"{sm[f'{branch}_{k}_at_T_m']['mean'] * 100:.2f} cm" for k in ("mean", "median", "max")) + " |")
         lines.append("| (t = T_s) | " + " | ".join(f"{sm[f'{k}_at_Ts_m'] * 100:.2f} cm" for k in ("mean", "median", "max")) + " |")
         lines.append("| (t = 0) | " + " | ".join(f"{sm[f'{k}_at_0_m'] * 100:.2f} cm" for k in ("mean", "median", "max")) + " |")
+        if "off_mean_at_T_other_reading_m" in sm:
+            o = sm["off_mean_at_T_other_reading_m"]
+            lines.append(f"| learning off, drift read in {o['units']} (the same draws) | {o['mean'] * 100:.2f} cm | | |")
         lines += ["", f"![{experiment} {plant}]({plant}/{experiment}.png)" if nested else f"![{experiment}]({experiment}.png)", ""]
     lines += ["## The paper's claims", "", claims_table({p: claims(c, t) for p, (c, t) in runs.items()}), ""]
     if experiment == "fig11":
@@ -184,7 +206,7 @@ def finish_from_trials(out: Path) -> dict[str, Any]:
         raise ValueError(f"out: no finished trials under {out / 'trials'}")
     trials = [json.loads(f.read_text()) for f in files]
     d["babbling"] = BabblingConfig(**d["babbling"])
-    config = replace(NonstationaryConfig(**d), trials=len(trials))
+    config = replace(NonstationaryConfig(**d), trials=len(trials), seeds=1)
     return write_results(config, trials, grid, out)
 
 
@@ -205,6 +227,8 @@ def load_run(folder: Path) -> tuple[NonstationaryConfig, list[dict]]:
                              "wall_s": metrics["trials"][i].get("wall_s", float("nan"))}
         for b in ("on", "off"):
             t[b] = {k: curves[f"{b}_{k}"][i].tolist() for k in ("mean", "median", "max", "failure_corr") if f"{b}_{k}" in curves}
+        if "off_other_reading" in metrics["trials"][i]:
+            t["off_other_reading"] = metrics["trials"][i]["off_other_reading"]
         trials.append(t)
     return cfg, trials
 

@@ -20,14 +20,14 @@ def run_experiment(
     config: NonstationaryConfig, out: Path | None = None, grid: GridSpec | None = None, progress: bool | Callable[[str], None] = False
 ) -> tuple[list[dict], dict[str, Any] | None]:
     """All trials of ``config`` in parallel (explicit per-trial seeds); writes ``out`` if given."""
-    from bha.experiments.engine.parallel import run_parallel, trial_seeds
+    from bha.experiments.engine.parallel import run_parallel
 
     if not config.targets:  # config.json names the targets file used
         from bha.experiments.babble import TrialConfig, targets_file
 
         config = replace(config, targets=str(targets_file(TrialConfig())))
     grid = grid or default_grid(config)
-    seeds = trial_seeds(config.seed, config.trials)
+    seeds = config.trial_seed_list()
     if out is None:
         return run_parallel(_run_and_save, [(config, i, s, grid.to_dict(), progress, None) for i, s in enumerate(seeds)], workers=config.workers), None
     with run_lock(out):  # one writer per run folder, its workers included
@@ -80,7 +80,7 @@ class NonstationaryRun:
 def run_preset(name: str, out: Path, plants: tuple[str, ...] = PLANTS, quick: bool = False, samples: int | None = None,
                **overrides: Any) -> NonstationaryRun:
     """The run of ``name`` on ``plants``: the paper's sizes, :func:`quick`, or :func:`scaled` to ``samples``;
-    ``overrides`` are config fields (seed, trials, eval_every, workers, drift_units, targets). The Table I
+    ``overrides`` are config fields (seed, seeds, trials, eval_every, workers, drift_units, targets). The Table I
     drift takes ``samples`` (default 90 000, quick 1500, with accelerated ageing) and ``seed``."""
     if name == "table1-drift":
         from bha.experiments.table1_drift import Table1DriftConfig
@@ -98,7 +98,7 @@ def run_preset(name: str, out: Path, plants: tuple[str, ...] = PLANTS, quick: bo
 def _log_lines(cfg: NonstationaryConfig) -> int:
     """Progress lines a run prints: one per evaluation of each branch (learning off: after T_s)."""
     points = cfg.eval_points()
-    return cfg.trials * (len(points) + sum(1 for t in points if t > cfg.onset))
+    return cfg.n_trials * (len(points) + sum(1 for t in points if t > cfg.onset))
 
 
 def estimate_s(run: NonstationaryRun, plant: str) -> float:
@@ -113,9 +113,9 @@ def estimate_s(run: NonstationaryRun, plant: str) -> float:
         table1 = 3 * 8 * 20.0 * cost.per_sim_s  # 3 segments x 8 pressure combinations, 20 s each
         return run.table1.samples * per_sample + 2 * table1  # before and after
     cfg = next(c for c in run.configs if c.plant == plant)
-    evaluations = _log_lines(cfg) / cfg.trials
+    evaluations = _log_lines(cfg) / cfg.n_trials
     per_trial = (2 * cfg.samples - cfg.onset) * per_sample + evaluations * 120 * (cost.per_posture + cost.per_sim_s * cfg.settle_s)
-    return per_trial * math.ceil(cfg.trials / max(1, min(cfg.workers or default_workers(), cfg.trials)))
+    return per_trial * math.ceil(cfg.n_trials / max(1, min(cfg.workers or default_workers(), cfg.n_trials)))
 
 
 def run_named(run: NonstationaryRun, progress: Any = None) -> dict[str, Any]:

@@ -153,3 +153,39 @@ def test_drift_readings_reproduce_the_learning_off_error_of_the_experiment() -> 
         off = nonstationary_trial(replace(cfg, drift_units=units), 0, seed, grid)["off"]["mean"][-1]
         assert res["readings"][units]["trial_draws_off_at_T_m"] == [pytest.approx(off, abs=1e-12)], units
         assert res["readings"][units]["over_draws_mean_m"] > 0
+
+
+def test_fig10b_over_several_seeds_pools_every_trial(tmp_path: Path, capsys) -> None:
+    """`--seeds N` runs N master seeds x --trials trials; cc.summary.off_mean_at_T_m.mean is the mean over all of
+    them (the key path `bha nonstationary fig10b --plant cc --seeds 5 --json` prints), the first seed's trials are
+    the single-seed run's, and the learning-off error under the range reading is reported beside the cm one."""
+    from bha.experiments.engine.parallel import trial_seeds
+
+    out = tmp_path / "run"
+    assert cli_main(["nonstationary", "fig10b", "--plant", "cc", "--samples", "200", "--trials", "1", "--seeds", "2", "--out", str(out),
+                     "--json", "--workers", "1"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    sm = doc["cc"]["summary"]
+    assert sm["trials"] == 2 and sm["seeds"] == trial_seeds(0, 1) + trial_seeds(1, 1)
+    per = sm["off_mean_at_T_m"]["per_trial"]
+    assert len(per) == 2 and sm["off_mean_at_T_m"]["mean"] == pytest.approx(np.mean(per), rel=1e-12)
+    other = sm["off_mean_at_T_other_reading_m"]
+    assert other["units"] == "range" and len(other["per_trial"]) == 2 and all(v > 0 for v in other["per_trial"])
+    assert other["per_trial"] != per  # another reading of the same draws, not a copy
+    one = nonstationary_trial(NonstationaryConfig.scaled("fig10b", "cc", 200, trials=1), 0, trial_seeds(0, 1)[0], default_grid(NonstationaryConfig()).to_dict())
+    assert per[0] == pytest.approx(one["off"]["mean"][-1], abs=1e-12)
+    assert "learning off, drift read in range" in (out / "cc" / "report.md").read_text()
+
+
+def test_fig10b_claims_a_sanity_band_that_narrows_with_the_trials() -> None:
+    from bha.experiments.nonstationary_report import claims, fig10b_band
+
+    assert fig10b_band(3) == (0.05, 0.15) and fig10b_band(15) == (0.07, 0.13)
+    cfg = NonstationaryConfig.scaled("fig10b", "cc", 200, trials=1)
+    trial = lambda off: {"samples": [0, 100, 200], "on": {k: [0.3, 0.03, 0.032] for k in ("mean", "median", "max")},  # noqa: E731
+                         "off": {k: [0.3, 0.03, off] for k in ("mean", "median", "max")}}
+    band = [c for c in claims(cfg, [trial(0.10)] * 3) if "band" in c.text]
+    assert len(band) == 1 and band[0].met is True and "5-15 cm" in band[0].text
+    assert [c for c in claims(cfg, [trial(0.14)] * 15) if "band" in c.text][0].met is False  # 14 cm: outside 7-13 cm
+    stable = [c for c in claims(cfg, [trial(0.10)]) if "stabilises" in c.text][0]
+    assert stable.met is True and "1.5 x" in stable.text

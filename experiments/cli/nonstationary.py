@@ -1,6 +1,6 @@
 """`bha nonstationary NAME`: Figs. 10a, 10b, 11 (Sec. V-B, V-C) and the Table I drift (II-C).
 
-    bha nonstationary fig10a|fig10b|fig11 [--plant cc|twin|both (default)] [--trials K] [--samples N] [--quick]
+    bha nonstationary fig10a|fig10b|fig11 [--plant cc|twin|both (default)] [--trials K] [--seeds N] [--samples N] [--quick]
                       [--out DIR] [--json] [--seed S] [--workers W] [--targets FILE.json] [--drift-units cm|range|m]
     bha nonstationary table1-drift [--samples N] [--quick] [--out DIR] [--json] [--seed S]
 
@@ -33,6 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--samples", type=c.positive_int, default=None, help="T (default 90000; the schedule is compressed: T_s = T/2, eval every T/10)")
     parser.add_argument("--eval-every", type=c.positive_int, default=None, help="evaluation interval (default 9000 / T/10 / quick 500); must divide T_s")
     parser.add_argument("--seed", type=c.seed, default=0, help="master seed (trial seeds: bha.experiments.engine.parallel.trial_seeds)")
+    parser.add_argument("--seeds", type=c.positive_int, default=1,
+                        help="fig10a/10b/11: master seeds SEED .. SEED+N-1, each with --trials trials; the summary pools all N x trials")
     parser.add_argument("--workers", type=c.positive_int, default=None, help="parallel trial processes (default: all cores)")
     parser.add_argument("--quick", action="store_true", help="short run for tests")
     add_targets_option(parser)
@@ -58,7 +60,7 @@ def _plants(args: argparse.Namespace) -> tuple[str, ...]:
 
 def run_from_args(args: argparse.Namespace) -> ns.NonstationaryRun:
     return ns.run_preset(args.name, _out(args), _plants(args), quick=args.quick, samples=args.samples, seed=args.seed,
-                         trials=args.trials, eval_every=args.eval_every, workers=args.workers, drift_units=args.drift_units,
+                         seeds=args.seeds, trials=args.trials, eval_every=args.eval_every, workers=args.workers, drift_units=args.drift_units,
                          targets=str(args.targets or ""))
 
 
@@ -70,6 +72,8 @@ def check(args: argparse.Namespace) -> None:
     modes = [flag for flag, on in (("--report-only", args.report_only), ("--finish", args.finish), ("--from-log", args.from_log)) if on]
     if len(modes) > 1:
         raise ValueError(f"{', '.join(modes)}: choose one")
+    if args.seeds > 1 and args.name == "table1-drift":
+        raise ValueError("--seeds: not for table1-drift (a single run without trials)")
     if modes and args.name == "table1-drift":
         raise ValueError(f"{modes[0]}: not for table1-drift (a single run without trials)")
     if args.from_log is not None and args.plant == "both":
