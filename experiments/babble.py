@@ -285,6 +285,8 @@ def babble_trial(
             s = feedback_summary(deployed, plant, X, central, replace(config.feedback_config, alpha=float(a)), batch)
             s.pop("errors_m")
             res.feedback_by_alpha[f"{a:g}"] = s
+    if isinstance(getattr(deployed, "stats", None), dict):  # a range-aware map: its corrections and fallbacks
+        res.range_aware = dict(deployed.stats)
     if babbler.stats.history_x:
         res.history_x = np.array(babbler.stats.history_x)
     res.wall_s = earlier_s + time.perf_counter() - t0

@@ -36,6 +36,7 @@ class TrialResult:
     wall_s: float = 0.0
     saturated_fraction: float = 0.0
     history_x: NDArray[np.float64] | None = None
+    range_aware: dict[str, int] | None = None  # the deployed map's counters over the held-out sets and feedback (bha.learning.range_aware)
 
     def to_json(self) -> dict[str, Any]:
         def f(v: float | None) -> float | None:
@@ -60,6 +61,7 @@ class TrialResult:
             "last3_median_m": last3(self.median),
             "prototypes": self.prototypes,
             "saturated_fraction": self.saturated_fraction,
+            **({"range_aware": self.range_aware} if self.range_aware is not None else {}),
             "learner": self.learner_path,
             "wall_s": self.wall_s,
         }
@@ -82,6 +84,11 @@ def feedback_summary(learner, plant: Plant, targets: NDArray[np.float64], centra
     pf = performance(fb.reached.x_star, fb.reached.x, fb.reached.q_star, fb.reached.q, central)
     ff = performance(fb.feedforward.x_star, fb.feedforward.x, fb.feedforward.q_star, fb.feedforward.q, central)
     d = pf.to_dict()
+    held: dict[str, Any] = {}
+    for name, xs in (heldout or {}).items():
+        r = run_feedback(learner, plant, xs, config, batch=batch)
+        held.update(error_stats(f"heldout_{name}", heldout_errors(r.reached)))
+        held[f"heldout_{name}_diverged"] = int(r.diverged.sum())
     return {
         "mean_m": d["mean_m"],
         "median_m": d["median_m"],
@@ -91,7 +98,7 @@ def feedback_summary(learner, plant: Plant, targets: NDArray[np.float64], centra
         "alpha": config.alpha,
         "steps": fb.steps,
         "feedforward_mean_m": ff.mean,
-        **{k: v for name, xs in (heldout or {}).items() for k, v in error_stats(f"heldout_{name}", heldout_errors(run_feedback(learner, plant, xs, config, batch=batch).reached)).items()},
+        **held,
         "errors_m": d["errors_m"],
     }
 
@@ -119,6 +126,7 @@ def result_state(res: TrialResult) -> dict[str, Any]:
         "wall_s": float(res.wall_s),
         "saturated_fraction": float(res.saturated_fraction),
         "history_x": None if res.history_x is None else np.asarray(res.history_x, dtype=np.float64),
+        "range_aware": res.range_aware,
     }
 
 
@@ -139,6 +147,8 @@ def result_from_state(st: dict[str, Any]) -> TrialResult:
     res.saturated_fraction = float(st.get("saturated_fraction", 0.0))
     h = st.get("history_x")
     res.history_x = None if h is None else np.asarray(h, dtype=np.float64)
+    ra = st.get("range_aware")
+    res.range_aware = None if ra is None else {k: int(v) for k, v in ra.items()}
     return res
 
 
@@ -169,6 +179,8 @@ def summarise(results: list[TrialResult]) -> dict[str, Any]:
         "feedback_mean_m": stats([t["feedback"]["mean_m"] if t["feedback"] else None for t in j]),
         "feedback_median_m": stats([t["feedback"]["median_m"] if t["feedback"] else None for t in j]),
         "feedback_failure_corr": stats([t["feedback"]["failure_corr"] if t["feedback"] else None for t in j]),
+        "feedback_diverged": stats([t["feedback"]["diverged"] if t["feedback"] else None for t in j]),
+        **{f"feedback_heldout_{h}_diverged": stats([(t["feedback"] or {}).get(f"heldout_{h}_diverged") for t in j]) for h in ("inside", "outside")},
         **{
             f"feedback_alpha_{a}_{k}": stats([t["feedback_by_alpha"][a][k] for t in j])
             for a in (j[0]["feedback_by_alpha"] if j else {})

@@ -27,8 +27,9 @@ raised to the lam at which the unconstrained step is Delta long (the secular equ
 values, by bisection in log lam) when lam's own step is longer, and a constrained step that still
 exceeds Delta is shortened along itself (feasible: Q_hat is convex and contains q0).
 
-Commands are independent: one's iterations never depend on another's (a converged command is frozen),
-so a command gets the same bits in any batch.
+Commands are independent: one's iterations never depend on another's values (a converged command is
+frozen), so a batch gives each command its own solution; the bits can differ from those of another batch
+of other size by round-off (BLAS kernels), and are the same for the same batch, as determinism needs.
 """
 
 from __future__ import annotations
@@ -105,11 +106,14 @@ def _solve(r0, J, q0, lams, hulls, mu0, tol, max_iter):
     eye3 = np.eye(3)
     JJt = J @ J.transpose(0, 2, 1)
     mu = lams[:, None] * np.linalg.solve(JJt + lams[:, None, None] * eye3, r0[:, :, None])[:, :, 0]  # unconstrained
-    F, phi, q, moved = _dual(mu, r0, J, q0, lams, hulls)
-    if mu0 is not None:
-        F2, phi2, q2, moved2 = _dual(mu0, r0, J, q0, lams, hulls)
-        b = phi2 > phi
-        mu[b], F[b], phi[b], q[b], moved[b] = mu0[b], F2[b], phi2[b], q2[b], moved2[b]
+    if mu0 is None:
+        F, phi, q, moved = _dual(mu, r0, J, q0, lams, hulls)
+    else:  # both starts in one call, each command keeps the one with the larger dual value
+        n = len(r0)
+        two = np.r_[np.arange(n), np.arange(n)]
+        F, phi, q, moved = _dual(np.concatenate([mu, mu0]), r0[two], J[two], q0[two], lams[two], hulls)
+        pick = np.arange(n) + n * (phi[n:] > phi[:n])
+        mu, F, phi, q, moved = np.concatenate([mu, mu0])[pick], F[pick], phi[pick], q[pick], moved[pick]
     goal = tol * (1.0 + np.linalg.norm(r0, axis=1))
     live = np.linalg.norm(F, axis=1) > goal  # still iterating: neither converged nor stuck
     for _ in range(max_iter):

@@ -370,7 +370,10 @@ class GoalBabbler:
         st = require(state, keys, "GoalBabbler")
         if st["format"] != _STATE_FORMAT:
             raise ValueError(f"state: not a {_STATE_FORMAT} state (format {st['format']!r})")
-        if _jsonish(st["config"]) != _jsonish(self.config.to_dict()):
+        saved = dict(st["config"])  # type: ignore[arg-type]
+        if not saved.get("range_aware"):  # states from before the range_* settings (issue 23) did not deploy range-aware
+            saved.update({k: v for k, v in self.config.to_dict().items() if k.startswith("range_") and k not in saved})
+        if _jsonish(saved) != _jsonish(self.config.to_dict()):
             raise ValueError(f"state: babbling config {st['config']} differs from this babbler's {self.config.to_dict()}")
         m = self.q_home.size
         stats = require(st["stats"], ("samples", "home_samples", "saturated", "weight_sum", "history_x"), "BabblingStats")

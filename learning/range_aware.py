@@ -14,7 +14,9 @@ lengths for 3 coordinates. Goal babbling has seen every executed posture and whe
 * a forward model where it is needed: at a posture p of the reservoir, the linear fit of x on q over the
   ``neighbours`` reservoir postures nearest to p, each row weighted by the square root of its Gaussian
   weight exp(-(d / d_max)^2) (d_max: the farthest neighbour's distance), so that each sample's squared
-  error carries the Gaussian weight; it gives x_hat and the Jacobian J = dx/dq near p, trusted within d_max.
+  error carries the Gaussian weight, solved by SVD (minimum norm: a direction the neighbours do not span,
+  e.g. a segment pinned at one corner of Q on the CC plant, gets no slope); it gives x_hat and the
+  Jacobian J = dx/dq near p, trusted within d_max.
 
 A command q* = g(psi(x*)) inside Q_hat is g's own. One outside is corrected by ``iterations`` damped
 Gauss-Newton steps (Levenberg-Marquardt) inside Q_hat: starting from q_0, the point of Q_hat nearest to
@@ -48,6 +50,7 @@ from bha.learning.workspace import psi_inverse
 _PREFIX = "range_aware_"  # the learner file's arrays of the deployment
 NEIGHBOURS = 300  # postures per local forward fit: well above the 10 unknowns of a fit
 RESERVOIR = 20_000  # executed samples kept for the forward fits (bha.learning.observed)
+FIT_RCOND = 1e-6  # singular values of a forward fit below this fraction of the largest are dropped (minimum-norm fit)
 FEASIBLE_TOL = 1e-9  # [m] a corrected command counts as inside Q_hat within this
 NEAR_EPS = 0.5  # the linearisation posture is within (1 + eps) of the nearest reservoir posture (cKDTree's eps; 3.6x faster)
 FD_STEP = 1e-6  # [psi units] central differences of the deployed map's Jacobian
@@ -127,8 +130,9 @@ class RangeAwareMap:
             d, nb = self._tree.query(p, k=self.settings.neighbours)
             sw = np.exp(-0.5 * (d / np.maximum(d[:, -1:], 1e-12)) ** 2)[:, :, None]  # sqrt of exp(-(d/d_max)^2)
             A = np.concatenate([self.samples_q[nb] - p[:, None, :], np.ones(d.shape + (1,))], axis=2) * sw
-            Qr, R = np.linalg.qr(A)
-            sol = np.linalg.solve(R, Qr.transpose(0, 2, 1) @ (self.samples_x[nb] * sw))  # (n, m + 1, 3)
+            U, sv, Vt = np.linalg.svd(A, full_matrices=False)  # least squares by SVD: directions the neighbours do not span
+            inv = np.where(sv > FIT_RCOND * sv[:, :1], 1.0 / np.maximum(sv, 1e-300), 0.0)  # (e.g. a segment pinned at a corner) get no slope
+            sol = Vt.transpose(0, 2, 1) @ (inv[:, :, None] * (U.transpose(0, 2, 1) @ (self.samples_x[nb] * sw)))  # (n, m + 1, 3)
             self._fit_x[new], self._fit_J[new], self._fit_r[new] = sol[:, -1], sol[:, :-1].transpose(0, 2, 1), d[:, -1]
         return self._fit_x[index], self._fit_J[index], self._fit_r[index]
 

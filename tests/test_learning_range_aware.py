@@ -61,6 +61,19 @@ def test_the_fit_weights_each_squared_error_by_a_gaussian_of_the_distance():
     assert np.abs(ref - squared).max() > 1e-6  # the old, squared weights give another fit
 
 
+def test_a_segment_that_does_not_move_gets_no_slope():
+    """Neighbours with one segment pinned at one posture (the CC plant's projection onto a corner of Q) span no
+    direction there: the fit gives it zero slope instead of dividing by zero (minimum-norm least squares)."""
+    A, q0, x0, q, x = _linear_plant()
+    q[:, 3:6] = 0.2
+    x = x0 + (q - q0) @ A.T
+    q[:10, 3:6] += np.random.default_rng(4).normal(scale=0.01, size=(10, 3))  # the hull needs volume; far from the probe
+    m = _map(q, x)
+    J = m.forward_fit(np.array([500]))[1][0]
+    assert np.all(np.isfinite(J)) and np.abs(J[:, 3:6]).max() < 1e-6
+    np.testing.assert_allclose(J[:, :3], A[:, :3], atol=1e-8)
+
+
 def test_a_command_outside_the_observed_ranges_is_moved_in_and_onto_the_target():
     A, q0, x0, q, x = _linear_plant()
     m = _map(q, x, damping=1e-4, trust=10.0, iterations=3)

@@ -35,10 +35,15 @@ def _matches(got, ref) -> None:
     assert_matches_reference(got, ref, rtol=1e-6, atol=1e-8)
 
 
+ADDED_LATER = ("heldout_inside_diverged", "heldout_outside_diverged")  # feedback keys added after the recording (issue 23)
+
+
 def _babble_doc(res) -> dict:
     j = res.to_json()
     for k in ("wall_s", "learner"):
         j.pop(k)
+    for k in ADDED_LATER:
+        assert isinstance((j["feedback"] or {}).pop(k, 0), int)
     j["errors"] = [e.tolist() for e in res.errors]
     j["history_x"] = None if res.history_x is None else res.history_x.tolist()
     return j
@@ -71,4 +76,6 @@ def test_nonstationary_trials_are_unchanged(cc_run, experiment, plant, seed, opt
     _, grid = cc_run
     got = ns.nonstationary_trial(ns.NonstationaryConfig.quick(experiment, plant, workers=1, **options), 0, seed, grid.to_dict())
     got.pop("wall_s")
+    other = got.pop("off_other_reading", None)  # added after the recording (issue 23): fig10b on the CC plant only
+    assert (other is not None) == (experiment == "fig10b" and plant == "cc")
     _matches(got, REFERENCE[f"nonstationary_{'twin_' if plant == 'twin' else ''}{experiment}"])
