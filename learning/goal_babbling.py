@@ -71,8 +71,8 @@ class BabblingConfig:
     # Deploy g's commands moved into the ranges observed so far, with a forward model fitted to the
     # executed samples (bha.learning.range_aware; False = paper: commands outside Q are projected by the plant).
     range_aware: bool = False
-    # how (bha.learning.range_aware.RangeAwareSettings, chosen on seeds 5-7, learning/README.md "Range-aware
-    # commands"): executed samples kept, postures per forward fit, damping lam, trust radius (x the fit's
+    # how (bha.learning.range_aware.RangeAwareSettings, checked on seeds 5-7 by studies.range_selection,
+    # learning/README.md "Range-aware commands, second version"): executed samples kept, postures per forward fit, damping lam, trust radius (x the fit's
     # neighbourhood radius), Gauss-Newton steps, hull shrink (x the length spread)
     range_reservoir: int = RESERVOIR
     range_neighbours: int = RangeAwareSettings.neighbours
