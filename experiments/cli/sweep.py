@@ -24,13 +24,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="parameters to sweep (trial.*, babbling.*, feedback.*, twin.*: experiments/sweep_params.py; several give "
                         "the product), or the preset 'delays' (sample rate x valve speed on the twin)")
     parser.add_argument("--plant", choices=("cc", "twin"), default="cc", help="plant (the delays preset always runs on the twin)")
-    parser.add_argument("--seeds", type=c.positive_int, default=None, help="seeds per setting: --seed .. --seed + N - 1 (default 1)")
+    parser.add_argument("--seeds", type=c.run_count, default=None, help="seeds per setting: --seed .. --seed + N - 1 (default 1)")
     parser.add_argument("--seed", type=c.seed, default=None, help="first seed (default 0)")
     parser.add_argument("--samples", type=c.positive_int, default=None, help=f"samples per run (default 90000; delays {d.samples})")
     parser.add_argument("--eval-every", type=c.positive_int, default=None, help=f"evaluation interval (default 9000; delays {d.eval_every})")
     parser.add_argument("--backend", choices=BACKENDS, default="processes",
                         help="processes (default: local worker processes) or ray (pip install '.[ray]'; a local runtime, or a cluster by --address)")
     parser.add_argument("--address", default=None, help="ray: address of a running cluster (default: $RAY_ADDRESS, else a local runtime)")
+    parser.add_argument("--ray-runtime-env", action="store_true",
+                        help="ray: ship bha's code to the cluster's nodes with the tasks (a runtime_env of the installed package; "
+                        "the nodes need Python and bha's dependencies, not bha; default: off, every node has bha installed)")
     parser.add_argument("--workers", type=c.positive_int, default=None, help="parallel runs (default: number of cores; ray: CPUs of the local runtime)")
     parser.add_argument("--out", type=c.output_dir, default=None, help="results folder (default results/sweep, delays results/sweep_delays)")
     parser.add_argument("--json", action="store_true", help="print the runs as JSON (delays: the per-setting summaries)")
@@ -40,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--rates", type=c.positive_float, nargs="+", default=None, help=f"sample rates [Hz] (default {' '.join(f'{v:g}' for v in d.rates_hz)})")
     g.add_argument("--valve-slowdown", type=c.positive_float, nargs="+", default=None,
                    help=f"valve slowdown factors: conductance / k, chambers k x slower (default {' '.join(f'{v:g}' for v in d.valve_slowdowns)}; 1 = the twin)")
-    g.add_argument("--trials", type=c.positive_int, default=None, help=f"trials per setting (default {d.trials}; same as --seeds)")
+    g.add_argument("--trials", type=c.run_count, default=None, help=f"trials per setting (default {d.trials}; same as --seeds)")
 
 
 def _preset(args: argparse.Namespace) -> bool:
@@ -84,9 +87,12 @@ def check(args: argparse.Namespace) -> None:
     from bha.experiments.engine.backends import check_backend
     from bha.experiments.sweep_runs import check_plants
 
+    from bha.experiments.engine.backends import check_cluster
+
     check_backend(args.backend, args.address)
-    if args.address and args.backend != "ray":
-        raise ValueError("--address: only with --backend ray")
+    for flag, on in (("--address", args.address), ("--ray-runtime-env", args.ray_runtime_env)):
+        if on and args.backend != "ray":
+            raise ValueError(f"{flag}: only with --backend ray")
     if _preset(args):
         config = _delay_config(args)
         for rate in config.rates_hz:  # every rate must suit the twin's controller period
@@ -94,35 +100,70 @@ def check(args: argparse.Namespace) -> None:
                 plant_factory_for(config.trial_config(rate))(config.seed)
             except ValueError as exc:
                 raise ValueError(f"--rates: the twin cannot sample at {rate:g} Hz ({exc})") from None
+        from bha.experiments.delay_sweep import preset_runs
+
+        names = {r.name for r in preset_runs(config)}
     else:
-        check_plants(_config(args).runs())
+        runs = _config(args).runs()
+        check_plants(runs)
+        names = {r.name for r in runs}
     c.check_ranges()
     c.check_run_folder(_out(args), "--out", args.resume, args.overwrite)
+    if args.backend == "ray":
+        check_cluster(args.address)  # an unreachable cluster: one line naming its address, before any work
+    for name in sorted(names):  # each setting's folder: a plain name that fits below --out
+        try:
+            if "/" in name or name in (".", ".."):
+                raise ValueError("not a plain folder name")
+            c.check_path_room(_out(args) / name)
+        except ValueError as exc:
+            raise ValueError(f"{c.short(name)}: the folder of this setting cannot be written ({exc})") from None
 
 
 def run(args: argparse.Namespace) -> int:
+    import tempfile
+
+    from bha.experiments.engine.backends import package_runtime_env
+
+    out = _out(args)
+    with tempfile.TemporaryDirectory(prefix="bha-ray-env-") as tmp:
+        env = package_runtime_env(tmp) if args.ray_runtime_env else None
+        backend = {"backend": args.backend, "workers": args.workers, "address": args.address, "runtime_env": env}
+        return _run(args, out, backend)
+
+
+def _run(args: argparse.Namespace, out: Path, backend: dict) -> int:
     from bha.experiments.engine.results import to_jsonable
     from bha.experiments.sweep_runs import ROW_KEYS
 
-    out = _out(args)
     if _preset(args):
         with c.replacing_if(args.overwrite, out):
-            rows = run_delay_sweep(_delay_config(args), out=out, workers=args.workers, resume=bool(args.resume), bar=not args.json,
-                                   backend=args.backend, address=args.address)
+            rows = run_delay_sweep(_delay_config(args), out=out, resume=bool(args.resume), bar=not args.json, **backend)
         if args.json:
             print(json.dumps({"settings": rows, "out": str(out)}))
         else:
             print(sweep_table([r for r in rows if "samples" in r]))
             print(f"results in {out}")
-        return 0
+        return _failed([e for r in rows for e in r.get("errors", ())], len(rows) * _delay_config(args).trials, out)
     config = _config(args)
     names = [n for n, _ in config.axes]
     with c.replacing_if(args.overwrite, out):
-        rows = run_sweep(config.runs(), to_jsonable(config), names, out=out, backend=args.backend, workers=args.workers,
-                         address=args.address, resume=bool(args.resume), bar=not args.json, plant=config.plant)
+        rows = run_sweep(config.runs(), to_jsonable(config), names, out=out, resume=bool(args.resume), bar=not args.json,
+                         plant=config.plant, **backend)
     if args.json:
         print(json.dumps({"runs": [{k: r[k] for k in (*ROW_KEYS, "error") if k in r and (k != "error" or r[k])} for r in rows]}))
     else:
         print((out / "report.md").read_text())
         print(f"results in {out}")
+    return _failed([r["error"] for r in rows if r.get("error")], len(rows), out)
+
+
+def _failed(errors: list[str], runs: int, out: Path) -> int:
+    """Exit code 1 with one line when any run failed (after its retry), else 0."""
+    import sys
+
+    if errors:
+        print(f"bha sweep: failed: {len(errors)} of {runs} runs failed after a retry, e.g. {c.printable(errors[0])} (all errors: "
+              f"{out / 'report.md'})", file=sys.stderr)
+        return 1
     return 0
