@@ -41,6 +41,7 @@ rewards) exactly.
 from __future__ import annotations
 
 import math
+import os
 from typing import Any
 
 import gymnasium as gym
@@ -70,6 +71,8 @@ class BHAReachEnv(gym.Env):
         render_mode: None or "rgb_array" (bha.gym.render).
         width, height: size of each of the two rendered views [px].
         plant_kwargs: further arguments of the plant's constructor (e.g. sensor noise).
+        twin_params: a twin parameter file (bha-twin-params-v1, e.g. written by ``bha calibrate``) whose
+            values replace the shipped ones (plant "twin"; read once, here).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
@@ -86,6 +89,7 @@ class BHAReachEnv(gym.Env):
         width: int = 320,
         height: int = 240,
         plant_kwargs: dict[str, Any] | None = None,
+        twin_params: str | os.PathLike[str] | None = None,
     ) -> None:
         _choice("plant", plant, PLANTS)
         _choice("action", action, ACTIONS)
@@ -103,6 +107,16 @@ class BHAReachEnv(gym.Env):
                 raise ValueError(f"{name}: need an integer >= 16 px, got {v!r}")
         if plant_kwargs is not None and (not isinstance(plant_kwargs, dict) or {"seed", "sample_period"} & set(plant_kwargs)):
             raise ValueError("plant_kwargs: need a dict of plant arguments other than seed and sample_period (the environment sets those)")
+        plant_kwargs = dict(plant_kwargs or {})
+        if twin_params is not None:
+            if plant != "twin":
+                raise ValueError(f"twin_params: a parameter file only with plant='twin', got plant={plant!r}")
+            if "config" in plant_kwargs or "params" in plant_kwargs:
+                raise ValueError("twin_params: give the parameter file or plant_kwargs' config/params, not both")
+            from bha.twin.twin_params import ModelConfig, load_params
+
+            plant_kwargs["config"] = ModelConfig(params=load_params(os.fspath(twin_params)))  # ValueError naming the file
+        self.plant_kwargs = plant_kwargs  # the vector env builds its batch from the same
         from bha.learning.targets import load_targets
         from bha.twin.plants import make_plant
         from bha.twin.ranges import ActuationRanges
@@ -112,7 +126,7 @@ class BHAReachEnv(gym.Env):
         self.tolerance = float(tolerance)
         self.terminate_on_success = bool(terminate_on_success)
         self.render_mode, self.width, self.height = render_mode, int(width), int(height)
-        self.plant = make_plant(plant, seed=0, sample_period=sample_period, **(plant_kwargs or {}))
+        self.plant = make_plant(plant, seed=0, sample_period=sample_period, **plant_kwargs)
         ranges = getattr(self.plant, "ranges", None)  # the CC plant's own; the twin's are the packaged measurement
         self.ranges = ranges if ranges is not None else ActuationRanges.load()
         self.box: ActionBox = length_box(self.ranges) if action == "length" else pressure_box(self.plant.geometry.pressure_max_per_bellow)

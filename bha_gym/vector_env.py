@@ -53,7 +53,7 @@ class BHAReachVectorEnv(VectorEnv):
         e = self.spec_env
         from bha.twin.plants import make_plant
 
-        plant_kwargs = dict(kwargs.get("plant_kwargs") or {})
+        plant_kwargs = dict(e.plant_kwargs)  # with a twin_params file's values, read once by the single env
         if e.plant_name == "twin" and threads is not None:
             plant_kwargs["threads"] = threads
         self.plant = make_plant(e.plant_name, seed=0, n=int(num_envs), sample_period=e.plant.sample_period, **plant_kwargs)

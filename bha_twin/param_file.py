@@ -15,7 +15,6 @@ segments 1 or 2 themselves.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -32,15 +31,15 @@ def _number(v: Any, where: str) -> float:
 
 def read(path: str | Path) -> dict[str, Any]:
     """The document of a parameter file (ValueError naming the file and what is wrong)."""
+    from bha.io import read_input_json
+
     p = Path(path)
-    try:
-        if p.stat().st_size > MAX_BYTES:
-            raise ValueError(f"parameter file {p}: larger than {MAX_BYTES >> 20} MB")
-        doc = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise ValueError(f"parameter file not found: {p}") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
-        raise ValueError(f"parameter file {p}: cannot read it as JSON ({type(exc).__name__}: {exc})") from None
+    try:  # never blocking (a FIFO), bounded, nesting and encoding named
+        doc = read_input_json(p, MAX_BYTES)
+    except ValueError as exc:
+        if not p.exists():
+            raise ValueError(f"parameter file not found: {p}") from None
+        raise ValueError(f"parameter file {p}: cannot read it as JSON ({str(exc).removeprefix(f'{p}: ')})") from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise ValueError(f"parameter file {p}: not a {FORMAT} file")
     values = doc.get("parameters")

@@ -72,6 +72,9 @@ class TrialConfig:
     # the twin's model as (field path, value) pairs on bha.twin.twin_params.ModelConfig, e.g.
     # (("stiffness_scale", 2.0),): what `--set twin.stiffness_scale=2` records (plant "twin" only)
     twin: tuple[tuple[str, Any], ...] = ()
+    # the twin's parameter file (bha-twin-params-v1, `--twin-params`; "" = the packaged models/twin_params.json);
+    # ``twin`` is applied on top of it, and run_inputs records its SHA-256 so a resume refuses a changed file
+    twin_params: str = ""
 
     def __post_init__(self) -> None:
         from bha.experiments.engine.limits import COUNT_MAX, EVALUATIONS_MAX, HOLD_MAX_S, RATE_HZ, RUNS_MAX, check_int, check_real
@@ -89,6 +92,8 @@ class TrialConfig:
         check_real("sample_rate_hz", self.sample_rate_hz, *RATE_HZ, unit="Hz")
         if self.twin and self.plant != "twin":
             raise ValueError("twin: model settings only with plant 'twin'")
+        if self.twin_params and self.plant != "twin":
+            raise ValueError("twin_params: a parameter file only with plant 'twin'")
         object.__setattr__(self, "twin", tuple((str(k), v) for k, v in self.twin))
         if any(isinstance(a, bool) or not isinstance(a, (int, float)) for a in self.feedback_alphas):
             raise ValueError(f"feedback_alphas: need numbers, got {list(self.feedback_alphas)}")
@@ -111,12 +116,14 @@ class TrialConfig:
         return cls(**{**dict(samples=3000, eval_every=1000, trials=1, heldout=100), **overrides})
 
     def model_config(self) -> Any:
-        """The twin's ModelConfig with :attr:`twin` applied (None when there is nothing to apply)."""
-        if not self.twin:
+        """The twin's ModelConfig: :attr:`twin_params`' values, then :attr:`twin` (None when there is nothing
+        to apply). Read here, once: workers get the values, not the path, so all trials run the same twin."""
+        if not self.twin and not self.twin_params:
             return None
-        from bha.twin.twin_params import ModelConfig
+        from bha.twin.twin_params import ModelConfig, load_params
 
-        return ModelConfig().with_settings(self.twin)
+        base = ModelConfig(params=load_params(self.twin_params)) if self.twin_params else ModelConfig()
+        return base.with_settings(self.twin)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -361,8 +368,7 @@ def run_experiment(
     """
     from bha.experiments.engine.run_folder import check_resume, run_lock, write_run_config
 
-    if not config.targets:  # config.json names the targets file used
-        config = replace(config, targets=str(targets_file(config)))
+    config = with_targets(config)  # config.json names the targets file used
     if workers is not None and (int(workers) != workers or workers < 1):
         raise ValueError(f"workers: need an integer >= 1, got {workers!r}")
     if resume and out is None:
@@ -379,12 +385,22 @@ def run_experiment(
         return _run_trials(config, plant_factory, Path(out), grid, progress, workers, resume, bar)
 
 
-def run_inputs(config: TrialConfig) -> dict[str, Path]:
-    """The files a run reads, whose content config.json records and a resume checks: the targets file and
-    the packaged actuation ranges (the CC plant's Q; the twin's reach checks)."""
+def with_targets(config: TrialConfig) -> TrialConfig:
+    """``config`` naming its targets file (the packaged one when none is given)."""
+    return config if config.targets else replace(config, targets=str(targets_file(config)))
+
+
+def resume_config_json(config: TrialConfig) -> Any:
+    """What a run folder's config.json holds of ``config`` (and a resume must match)."""
+    return _config_json(with_targets(config))
+
+
+def run_inputs(config: TrialConfig) -> dict[str, Path | None]:
+    """The files a run reads, whose content config.json records and a resume checks: the targets file,
+    the packaged actuation ranges (the CC plant's Q; the twin's reach checks) and a ``--twin-params`` file."""
     from bha.twin.ranges import ranges_path
 
-    return {"targets": targets_file(config), "ranges": ranges_path()}
+    return {"targets": targets_file(config), "ranges": ranges_path(), "twin_params": Path(config.twin_params) if config.twin_params else None}
 
 
 def _run_trials(config: TrialConfig, plant_factory: PlantFactory | None, out: Path | None, grid: GridSpec | None,

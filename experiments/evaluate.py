@@ -32,8 +32,10 @@ def evaluate_learner(
     feedback: bool = False,
     alpha: float = FeedbackConfig().alpha,
     seed: int = 0,
+    twin_params: Path | None = None,
 ) -> dict[str, Any]:
-    """Evaluate the learner at ``learner_path`` on a fresh plant; JSON-ready summary."""
+    """Evaluate the learner at ``learner_path`` on a fresh plant (the twin with the parameter file
+    ``twin_params``, named with its SHA-256 in the summary); JSON-ready summary."""
     from bha.twin.plants import make_plant
 
     from bha.learning.range_aware import load_deployed
@@ -44,7 +46,7 @@ def evaluate_learner(
         if "grid_radii" not in meta:
             raise ValueError(f"--targets: required, {learner_path} stores no grid")
         targets = target_grid(GridSpec(tuple(meta["grid_radii"]), tuple(meta["grid_polar"])))  # type: ignore[arg-type]
-    plant = make_plant(plant_name, seed=seed)
+    plant = make_plant(plant_name, seed=seed, **({"params": twin_params} if twin_params is not None else {}))
     plant.reset()
     if feedback:
         fb = run_feedback(learner, plant, targets, replace(FeedbackConfig(), alpha=alpha), batch=(plant_name == "cc"))
@@ -53,6 +55,7 @@ def evaluate_learner(
     else:
         r = evaluate(learner, plant, targets)
         extra = {}
+    from bha.experiments.engine.run_folder import input_record
     from bha.twin.reach import beyond_reach, max_reach
 
     e = np.linalg.norm(r.x - r.x_star, axis=1)
@@ -68,6 +71,7 @@ def evaluate_learner(
         "unreachable_targets": int(beyond_reach(targets, reach).sum()),
         "max_reach_m": reach,
         "errors_m": [float(v) for v in e],
+        **({"inputs": input_record({"twin_params": twin_params})} if twin_params is not None else {}),
     }
 
 

@@ -64,6 +64,7 @@ class NonstationaryConfig:
     targets: str = ""  # targets file of X* (bha.learning.targets; "" = the packaged models/targets.json, named in config.json)
     drift_units: str = "cm"  # reading of eq. (11)'s q, o: "cm" (s a gain on the whole length, o in cm), "range" (fractions of each bellow's range) or "m" (bha.twin.nonstationary.SensorDrift)
     workers: int | None = None  # processes (None = all cores)
+    twin_params: str = ""  # the twin's parameter file (bha-twin-params-v1, `--twin-params`; "" = the packaged one; hashed in config.json)
     babbling: BabblingConfig = field(default_factory=BabblingConfig)
 
     def __post_init__(self) -> None:
@@ -86,6 +87,8 @@ class NonstationaryConfig:
 
         if self.drift_units not in DRIFT_UNITS:
             raise ValueError(f"drift_units: choose one of {', '.join(DRIFT_UNITS)}, got {self.drift_units!r}")
+        if self.twin_params and self.plant != "twin":
+            raise ValueError("twin_params: a parameter file only with plant 'twin'")
         if not (np.isfinite(self.settle_s) and self.settle_s >= 0):
             raise ValueError(f"settle_s: need a finite value >= 0 s, got {self.settle_s}")
 
@@ -130,10 +133,11 @@ def nonstationary_plant(config: NonstationaryConfig, seed: int):
         from bha.twin.cc_plant import CCPlant
 
         return CCPlant(seed=seed)
-    from bha.twin.twin import TwinPlant
+    from bha.twin.plants import make_plant
     from bha.twin.twin_nonstationary import GrowthParams, NonstationaryTwin
 
-    return NonstationaryTwin(TwinPlant(seed=seed), growth=GrowthParams(step=config.growth_step))
+    twin = make_plant("twin", seed=seed, **({"params": config.twin_params} if config.twin_params else {}))
+    return NonstationaryTwin(twin, growth=GrowthParams(step=config.growth_step))
 
 
 def default_grid(config: NonstationaryConfig) -> GridSpec:
@@ -239,4 +243,4 @@ def run_inputs(config: NonstationaryConfig) -> dict[str, Path]:
     """The files a nonstationary run reads (recorded with their SHA-256 in config.json)."""
     from bha.experiments.babble import TrialConfig, run_inputs as babble_inputs
 
-    return babble_inputs(TrialConfig(targets=config.targets))
+    return babble_inputs(TrialConfig(plant=config.plant, targets=config.targets, twin_params=config.twin_params))

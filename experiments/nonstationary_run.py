@@ -88,10 +88,15 @@ def run_preset(name: str, out: Path, plants: tuple[str, ...] = PLANTS, quick: bo
         n = samples if samples is not None else (1500 if quick else 90_000)
         return NonstationaryRun(name, Path(out), table1=Table1DriftConfig(samples=n, seed=int(overrides.get("seed", 0))))
     kw = {k: v for k, v in overrides.items() if v is not None}
+    twin_params = kw.pop("twin_params", "")
+
+    def own(p: str) -> dict[str, Any]:  # the parameter file is the twin's alone (--plant both: the CC run is as ever)
+        return {**kw, "twin_params": twin_params} if p == "twin" and twin_params else kw
+
     if samples is not None:
-        configs = tuple(NonstationaryConfig.scaled(name, p, samples, **kw) for p in plants)
+        configs = tuple(NonstationaryConfig.scaled(name, p, samples, **own(p)) for p in plants)
     else:
-        configs = tuple((NonstationaryConfig.quick if quick else NonstationaryConfig.paper)(name, p, **kw) for p in plants)
+        configs = tuple((NonstationaryConfig.quick if quick else NonstationaryConfig.paper)(name, p, **own(p)) for p in plants)
     return NonstationaryRun(name, Path(out), configs=configs)
 
 

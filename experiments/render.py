@@ -64,6 +64,7 @@ class RenderConfig:
     cameras: tuple[str, ...] = ("side", "top")
     fps: float = 25.0
     trail: int = 60  # effector positions kept in the trail (every sample)
+    twin_params: str = ""  # the twin's parameter file (bha-twin-params-v1, `--twin-params`; "" = the packaged one)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -154,10 +155,10 @@ class _RecordingPlant:
 
 
 # ---- helpers -------------------------------------------------------------------------------------------
-def _twin(seed: int):  # noqa: ANN202
-    from bha.twin.twin import TwinPlant
+def _twin(seed: int, params: str = ""):  # noqa: ANN202
+    from bha.twin.plants import make_plant
 
-    return TwinPlant(seed=seed)
+    return make_plant("twin", seed=seed, **({"params": params} if params else {}))
 
 
 def _grid(config: RenderConfig):  # noqa: ANN202
@@ -210,7 +211,7 @@ def render_babble(config: RenderConfig, out: Path, plant: Any | None = None, on_
     from bha.learning.workspace import psi, psi_inverse, target_grid
 
     t0 = time.perf_counter()
-    plant = plant or _twin(config.seed)
+    plant = plant or _twin(config.seed, config.twin_params)
     X = target_grid(_grid(config))
     babbler = GoalBabbler(plant, psi(X), seed=config.seed)
     if config.learner is not None:
@@ -237,7 +238,7 @@ def render_grid(config: RenderConfig, out: Path, plant: Any | None = None, on_fr
     from bha.learning.workspace import target_grid
 
     t0 = time.perf_counter()
-    plant = plant or _twin(config.seed)
+    plant = plant or _twin(config.seed, config.twin_params)
     X = target_grid(_grid(config))
     learner = _learner(config, plant, X)
     _, info = film_evaluation(learner, plant, X[: config.max_targets or len(X)], config, out, on_frame, learner_text(config))
@@ -313,7 +314,7 @@ def render_feedback(config: RenderConfig, out: Path, plant: Any | None = None, o
     from bha.learning.workspace import target_grid
 
     t0 = time.perf_counter()
-    plant = plant or _twin(config.seed)
+    plant = plant or _twin(config.seed, config.twin_params)
     X = target_grid(_grid(config))
     learner = _learner(config, plant, X)
     rng = np.random.default_rng(config.seed)
@@ -353,7 +354,7 @@ def render_posture(config: RenderConfig, out: Path, plant: Any | None = None, on
     from bha.experiments.twin_physics import reachable_postures
 
     t0 = time.perf_counter()
-    plant = plant or _twin(config.seed)
+    plant = plant or _twin(config.seed, config.twin_params)
     postures = reachable_postures(np.random.default_rng(config.seed), config.postures)
     frames = []
     n = int(round(config.settle_s / plant.sample_period))
@@ -400,7 +401,11 @@ def expected_frames(config: RenderConfig, sample_period: float = 0.2) -> int:
 def render(config: RenderConfig, out: Path, plant: Any | None = None, on_frame: Callable[[], None] | None = None) -> dict[str, Any]:
     """Render ``config.kind`` into ``out`` (the OpenGL backend must have been selected, see :func:`prepare_gl`);
     ``on_frame`` is called after every frame."""
-    return RENDERERS[config.kind](config, Path(out), plant, on_frame)
+    from bha.experiments.engine.run_folder import input_record
+
+    record = input_record({"twin_params": config.twin_params or None})  # taken before the file is read
+    info = RENDERERS[config.kind](config, Path(out), plant, on_frame)
+    return {**info, "inputs": record} if record else info
 
 
 def prepare_gl() -> str:

@@ -22,7 +22,8 @@ from typing import Any
 from bha.twin.twin_params import replace_path
 
 ROOTS = ("trial", "babbling", "feedback", "twin")
-SET_ELSEWHERE = {"trial.plant": "--plant", "trial.seed": "--seed", "trial.trials": "--seeds", "trial.targets": "the targets file"}
+SET_ELSEWHERE = {"trial.plant": "--plant", "trial.seed": "--seed", "trial.trials": "--seeds", "trial.targets": "the targets file",
+                 "trial.twin_params": "--twin-params"}  # files: read and hashed once per run, not per setting
 
 Params = tuple[tuple[str, Any], ...]  # (name, value) pairs, in the order the names were given
 

@@ -101,7 +101,7 @@ def closed_loop_rest(pressures: NDArray[np.float64], seed: int, settle_s: float,
     return p2p, jitter, traces
 
 
-def validate_rest(quick: bool = False, seed: int = 0, out: Path | None = None, noise: bool = False) -> dict:
+def validate_rest(quick: bool = False, seed: int = 0, out: Path | None = None, noise: bool = False, model: ModelConfig | None = None) -> dict:
     """The palm at rest, with the long-memory creep off, so that what moves the palm is what is tested; the
     same protocol with creep on is reported apart as ``creep_drift_mm``. Without ``noise``: the numerical
     rest, constant pressures open loop (the integrator must come to rest). With ``noise``: the closed loop
@@ -109,7 +109,7 @@ def validate_rest(quick: bool = False, seed: int = 0, out: Path | None = None, n
     move the palm; with creep on, the controller's corrections of the creep move it too)."""
     rng = np.random.default_rng(seed)
     k = 1 if quick else 5
-    config = ModelConfig()
+    config = model or ModelConfig()
     if noise:
         window = (60.0, 120.0)
         pressures = random_pressures(rng, k, lo=0.1, hi=0.9)
@@ -251,9 +251,9 @@ def rise_time(plant: TwinPlant, bellow: int, length: float, p_from: float, p_to:
     return float(t90 - t10)
 
 
-def validate_pneumatics(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
+def validate_pneumatics(quick: bool = False, seed: int = 0, out: Path | None = None, model: ModelConfig | None = None) -> dict:
     """Chamber rise times on 0 <-> 1 bar steps, the bellow held at its compression stop or fully unfolded."""
-    plant = quiet_plant()
+    plant = quiet_plant(model or ModelConfig())
     seg = plant.config.params.segments[2]
     short, long_ = seg.stop_min, seg.stop_max[0]
     rise = {

@@ -1,7 +1,8 @@
 """Validation of the MuJoCo twin against the paper's Sec. II measurements.
 
 ``VALIDATIONS[name](quick=..., seed=..., out=...)`` returns a JSON-able dict; with ``out`` (a directory)
-a png plot is written there (matplotlib, Agg backend). The CLI calls these as
+a png plot is written there (matplotlib, Agg backend). Those that take ``model=`` (a ModelConfig, e.g.
+the values of a ``--twin-params`` file) run on that twin instead of the shipped one. The CLI calls these as
 ``bha validate NAME --plant twin --json [--quick] [--seed S] [--out DIR]``; the physics checks (rest,
 hysteresis, pneumatics, dyn-vs-kin) are in bha.experiments.twin_physics.
 
@@ -23,6 +24,7 @@ import numpy as np
 from bha.twin.calibration import Fig3Protocol, fig3_postures
 from bha.twin.kinematics import forward
 from bha.twin.twin import TwinPlant
+from bha.twin.twin_params import ModelConfig
 from bha.twin.twin_ranges import COMBOS, PAPER_TABLE1_SEG3, measure_table1
 from bha.experiments import validation_plots as plots
 from bha.experiments.twin_physics import PHYSICS, quiet_plant, reachable_postures, repeatability, settle_times
@@ -36,9 +38,9 @@ PAPER = {
 
 
 # ------------------------------------------------------------------------------------------------------
-def validate_table1(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
+def validate_table1(quick: bool = False, seed: int = 0, out: Path | None = None, model: ModelConfig | None = None) -> dict:
     """Table I: steady-state lengths after 20 s for the 8 min/max combinations of every segment."""
-    table = measure_table1(quiet_plant(seed=seed))
+    table = measure_table1(quiet_plant(model or ModelConfig(), seed=seed))
     seg3 = np.array(table["segments"][2]["length_m"])
     rows = [tuple(int(c) for c in r) for r in COMBOS]
     idx = [rows.index(k) for k in PAPER_TABLE1_SEG3]
@@ -70,13 +72,14 @@ def validate_table1(quick: bool = False, seed: int = 0, out: Path | None = None)
     return result
 
 
-def validate_settling(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
+def validate_settling(quick: bool = False, seed: int = 0, out: Path | None = None, model: ModelConfig | None = None) -> dict:
     """Steps between random reachable postures (closed loop, sensor noise on); for each, the time until the
     palm stays within 1 mm of where it ends (its mean over the last 2 s of a 40 s hold)."""
     rng = np.random.default_rng(seed)
     n = 3 if quick else 10
-    targets = reachable_postures(rng, n)
-    plant = TwinPlant(seed=seed)
+    model = model or ModelConfig()
+    targets = reachable_postures(rng, n, model)
+    plant = TwinPlant(seed=seed, config=model)
     plant.reset()
     period = plant.sample_period
     times, traces = settle_times(plant, targets)
@@ -96,12 +99,13 @@ def validate_settling(quick: bool = False, seed: int = 0, out: Path | None = Non
     return result
 
 
-def validate_repeatability(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
+def validate_repeatability(quick: bool = False, seed: int = 0, out: Path | None = None, model: ModelConfig | None = None) -> dict:
     """The paper's D protocol: P random postures, R permutations, 20 s each, D = mean |x - mean_p|."""
     rng = np.random.default_rng(seed)
     P, R = (6, 4) if quick else (20, 20)
-    postures = reachable_postures(rng, P)
-    plant = TwinPlant(seed=seed)
+    model = model or ModelConfig()
+    postures = reachable_postures(rng, P, model)
+    plant = TwinPlant(seed=seed, config=model)
     plant.reset()
     D, xs = repeatability(plant, postures, R, rng)
     dist = np.linalg.norm(xs - xs.mean(axis=0), axis=-1)
@@ -117,13 +121,13 @@ def validate_repeatability(quick: bool = False, seed: int = 0, out: Path | None 
     return result
 
 
-def validate_fig3(quick: bool = False, seed: int = 0, out: Path | None = None) -> dict:
+def validate_fig3(quick: bool = False, seed: int = 0, out: Path | None = None, model: ModelConfig | None = None) -> dict:
     """Commanded lengths ~ N(0.225 m, 5 mm) i.i.d., 20 s each from home (in parallel); effector stds."""
     rng = np.random.default_rng(seed)
     # The paper drew 200 postures; a std from n draws has a standard error of ~1/sqrt(2n): 5 % at 200 (the
     # CC model on seed 0's 200 postures is +7 / +11 % off its 20 000-posture value), 2.2 % at 1000.
     n = 40 if quick else 1000
-    plant = TwinPlant(seed=seed)
+    plant = TwinPlant(seed=seed, config=model or ModelConfig())
     plant.reset()
     q_cmd = fig3_postures(Fig3Protocol(n_postures=n), rng)  # the same protocol as the CC calibration
     qs, xs, sat = plant.settle_many(q_cmd, 20.0)

@@ -59,3 +59,33 @@ def validations(plant: str) -> dict[str, Callable[..., dict[str, Any]]]:
     raise ValueError(f"--plant: unknown plant {plant!r}; choose cc or twin")
 
 
+
+
+def takes_model(validation: Callable[..., dict[str, Any]]) -> bool:
+    """Whether a validation runs on a given twin (its ``model=``: a --twin-params file's values)."""
+    import inspect
+
+    return "model" in inspect.signature(validation).parameters
+
+
+def start_validation(config: dict[str, Any], out: Path | None, inputs: dict[str, Any]) -> dict[str, Any]:
+    """The input files' record (path, SHA-256), taken before the validation runs; with ``out``, config.json
+    (kind ``validate``: the options and the same record) written there first, as every run folder's."""
+    from bha.experiments.engine.run_folder import input_record, run_config
+    from bha.io import atomic_write_json
+
+    record = input_record(inputs)
+    if out is not None:
+        atomic_write_json(Path(out) / "config.json", {**run_config(config, "validate"), "inputs": record})
+    return record
+
+
+def finish_validation(result: dict[str, Any], config: dict[str, Any], out: Path | None, record: dict[str, Any]) -> dict[str, Any]:
+    """``result`` naming its input files (when any), written to ``out`` as NAME_PLANT.json."""
+    from bha.io import atomic_write_json
+
+    if record:
+        result = {**result, "inputs": record}
+    if out is not None:
+        atomic_write_json(Path(out) / f"{config['validation']}_{config['plant']}.json", result)
+    return result

@@ -57,11 +57,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="beyond the paper: deploy g's commands moved into the observed ranges with a forward model fitted "
                         "to the executed samples (bha.learning.range_aware; default off; = --set babbling.range_aware=true)")
     c.add_set_option(parser)
+    c.add_twin_params_option(parser)
     parser.add_argument("--quick", action="store_true", help="short run for tests: 3000 samples, 1 trial, eval every 1000")
 
 
 TRIAL_FLAGS = {"samples": "--samples", "eval_every": "--eval-every", "eval_at": "--eval-at", "trials": "--trials", "heldout": "--heldout",
-               "sample_rate_hz": "--rate-hz", "alpha": "--alpha", "feedback_alphas": "--alpha", "seed": "--seed"}
+               "sample_rate_hz": "--rate-hz", "alpha": "--alpha", "feedback_alphas": "--alpha", "seed": "--seed",
+               "twin_params": "--twin-params"}
 
 
 def flag_of(message: str, flags: dict[str, str]) -> str:
@@ -86,6 +88,7 @@ def config_from_args(args: argparse.Namespace) -> TrialConfig:
             sample_rate_hz=args.rate_hz,
             feedback_config=replace(FeedbackConfig(), alpha=args.alpha[0]),
             feedback_alphas=tuple(args.alpha[1:]),
+            twin_params=str(args.twin_params or ""),
         )
     except ValueError as exc:  # a config check (e.g. --eval-at against --samples): named by its option
         raise ValueError(flag_of(str(exc), TRIAL_FLAGS)) from None
@@ -105,6 +108,11 @@ def check(args: argparse.Namespace) -> None:
     except ValueError as exc:
         raise ValueError(f"--rate-hz: the {config.plant} plant cannot sample at {config.sample_rate_hz:g} Hz ({exc})") from None
     c.check_run_folder(args.out, "--out", args.resume, args.overwrite)
+    if args.resume:  # the inputs' content too (run_experiment checks it again, under the folder's lock)
+        from bha.experiments.babble import resume_config_json, run_inputs
+        from bha.experiments.engine.run_folder import check_resume
+
+        check_resume(args.out, resume_config_json(config), run_inputs(config))
     if args.resume and (args.out / "grid.json").is_file():
         c.check_grid_file(args.out / "grid.json")  # config.json: read by check_run_folder, compared by run_experiment
 

@@ -372,7 +372,22 @@ def check_grid_file(path: Path) -> Path:
     return path
 
 
+def check_twin_params_file(path: Path) -> Path:
+    """A twin parameter file (bha-twin-params-v1, e.g. written by `bha calibrate`): read, and every value
+    applied to the twin's parameters (an unknown path or a refused value names the file)."""
+    from bha.twin.twin_params import load_params
+
+    check_input_file(path)
+    try:
+        load_params(str(path))
+    except ValueError as exc:
+        msg = str(exc)
+        raise ValueError(msg if str(path) in msg else f"parameter file {path}: {msg}") from None
+    return path
+
+
 learner_file = _as_type(check_learner_file)
+twin_params_file = _as_type(check_twin_params_file)
 targets_file = _as_type(read_targets)
 targets_json = _as_type(check_targets_json)
 grid_file = _as_type(check_grid_file)
@@ -469,3 +484,16 @@ def add_set_option(parser: argparse.ArgumentParser) -> None:
                         help="set a config field, repeatable: babbling.FIELD (bha.learning.goal_babbling.BabblingConfig, e.g. "
                         "babbling.rate=0.05, babbling.radius=0.05, babbling.rate_half_life=30000), feedback.FIELD, trial.FIELD, "
                         "twin.FIELD (--plant twin; e.g. twin.params.pneumatics.conductance=2e-8); the names `bha sweep` takes (default: none)")
+
+
+def add_twin_params_option(parser: argparse.ArgumentParser) -> None:
+    """``--twin-params PATH``: the twin's parameters from a file (read and checked while parsing)."""
+    parser.add_argument("--twin-params", type=twin_params_file, default=None, metavar="PATH",
+                        help="the twin's parameters from a bha-twin-params-v1 file, e.g. written by `bha calibrate` (--plant twin; "
+                        "default: the packaged models/twin_params.json)")
+
+
+def check_twin_params_plant(args: argparse.Namespace, plants: tuple[str, ...] = ("twin", "both")) -> None:
+    """``--twin-params`` only where a twin is built (ValueError naming it otherwise)."""
+    if getattr(args, "twin_params", None) is not None and getattr(args, "plant", "twin") not in plants:
+        raise ValueError(f"--twin-params: only with --plant twin (got --plant {args.plant})")

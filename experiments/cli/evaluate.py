@@ -22,9 +22,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=c.seed, default=0, help="plant seed (noise)")
     parser.add_argument("--out", type=c.output_dir, default=None, help="folder for evaluation.json (default: print only)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    c.add_twin_params_option(parser)
 
 
 def check(args: argparse.Namespace) -> None:
+    c.check_twin_params_plant(args)
     c.check_ranges()  # the CC plant and the reach bound read them
 
 
@@ -38,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         if far:
             print(f"bha evaluate: warning: --targets: {far} of {len(targets)} targets in {args.targets} are farther than "
                   f"{reach:.2f} m from the base, the trunk's greatest reach; no posture reaches them", file=sys.stderr)
-    res = evaluate_learner(args.learner, args.plant, targets, args.feedback, args.alpha, args.seed)
+    res = evaluate_learner(args.learner, args.plant, targets, args.feedback, args.alpha, args.seed, args.twin_params)
     if args.out is not None:
         atomic_write_json(args.out / "evaluation.json", res)
     if args.json:

@@ -46,6 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write DIR/<plant>/ from the progress log of a run stopped early (its complete trials; same options as the run; default: off)")
     parser.add_argument("--finish", action="store_true", help="write DIR/<plant>/ results from its finished trials (interrupted run), then the report")
     c.add_run_folder_options(parser, resume=None)
+    c.add_twin_params_option(parser)
 
 
 def _out(args: argparse.Namespace) -> Path:
@@ -59,12 +60,15 @@ def _plants(args: argparse.Namespace) -> tuple[str, ...]:
 def run_from_args(args: argparse.Namespace) -> ns.NonstationaryRun:
     return ns.run_preset(args.name, _out(args), _plants(args), quick=args.quick, samples=args.samples, seed=args.seed,
                          trials=args.trials, eval_every=args.eval_every, workers=args.workers, drift_units=args.drift_units,
-                         targets=str(args.targets or ""))
+                         targets=str(args.targets or ""), twin_params=str(args.twin_params or ""))
 
 
 def check(args: argparse.Namespace) -> None:
     """Configurations, the ranges and the results folder, before anything runs."""
     out = c.check_output_dir(_out(args))
+    c.check_twin_params_plant(args)
+    if args.twin_params is not None and args.name == "table1-drift":
+        raise ValueError("--twin-params: not for table1-drift (it ages the shipped twin); fig10a, fig10b, fig11 take it")
     c.check_ranges()
     run_from_args(args)
     modes = [flag for flag, on in (("--report-only", args.report_only), ("--finish", args.finish), ("--from-log", args.from_log)) if on]

@@ -26,6 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=c.output_dir, default="results/render", help="folder for the mp4 (and png)")
     parser.add_argument("--quick", action="store_true", help="a few small frames (tests)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    c.add_twin_params_option(parser)
 
 
 def check(args: argparse.Namespace) -> None:
@@ -52,7 +53,7 @@ def config_from_args(args: argparse.Namespace) -> RenderConfig:
         c = replace(c, every=args.every)
     if args.n_targets is not None:
         c = replace(c, **({"max_targets": args.n_targets} if args.kind == "grid" else {"targets": args.n_targets}))
-    return replace(c, seed=args.seed)
+    return replace(c, seed=args.seed, twin_params=str(args.twin_params or ""))
 
 
 def run(args: argparse.Namespace) -> int:

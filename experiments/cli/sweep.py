@@ -38,6 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=c.output_dir, default=None, help="results folder (default results/sweep, delays results/sweep_delays)")
     parser.add_argument("--json", action="store_true", help="print the runs as JSON (delays: the per-setting summaries)")
     c.add_run_folder_options(parser, resume="continue an interrupted sweep in --out (same options): finished runs are loaded")
+    c.add_twin_params_option(parser)
     g = parser.add_argument_group("delays preset")
     g.add_argument("--quick", action="store_true", help="tiny sweep for tests (2 rates x 2 valve speeds, 60 samples)")
     g.add_argument("--rates", type=c.positive_float, nargs="+", default=None, help=f"sample rates [Hz] (default {' '.join(f'{v:g}' for v in d.rates_hz)})")
@@ -62,7 +63,9 @@ def _config(args: argparse.Namespace) -> SweepConfig:
             raise ValueError(f"--{opt.replace('_', '-')}: only for the delays preset")
     axes = tuple(parse_axis(s) for s in args.spec)
     samples = args.samples or TrialConfig().samples
-    trial = TrialConfig(feedback=False, heldout=0, trials=1, samples=samples, eval_every=args.eval_every or min(TrialConfig().eval_every, samples))
+    c.check_twin_params_plant(args)
+    trial = TrialConfig(plant=args.plant, feedback=False, heldout=0, trials=1, samples=samples,
+                        eval_every=args.eval_every or min(TrialConfig().eval_every, samples), twin_params=str(args.twin_params or ""))
     return SweepConfig(axes=axes, plant=args.plant, seeds=args.seeds or 1, seed=args.seed or 0, trial=trial)
 
 
@@ -71,6 +74,8 @@ def _delay_config(args: argparse.Namespace) -> DelaySweepConfig:
         raise ValueError("--seeds, --trials: the same thing for the delays preset; give one")
     if len(args.spec) > 1:
         raise ValueError(f"{args.spec[0]}: a preset takes no NAME=VALUES ({' '.join(args.spec[1:])})")
+    if args.twin_params is not None:  # the preset rescales the shipped valves; a fitted twin is not what it measures
+        raise ValueError("--twin-params: not for the delays preset")
     overrides = {
         "rates_hz": tuple(args.rates) if args.rates else None,
         "valve_slowdowns": tuple(args.valve_slowdown) if args.valve_slowdown else None,
@@ -109,6 +114,12 @@ def check(args: argparse.Namespace) -> None:
         names = {r.name for r in runs}
     c.check_ranges()
     c.check_run_folder(_out(args), "--out", args.resume, args.overwrite)
+    if args.resume and not _preset(args):  # the inputs' content (run_sweep checks it again, under the lock)
+        from bha.experiments.babble import run_inputs
+        from bha.experiments.engine.results import to_jsonable
+        from bha.experiments.engine.run_folder import check_resume
+
+        check_resume(_out(args), to_jsonable(_config(args)), run_inputs(runs[0].trial))
     if args.backend == "ray":
         check_cluster(args.address)  # an unreachable cluster: one line naming its address, before any work
     for name in sorted(names):  # each setting's folder: a plain name that fits below --out
