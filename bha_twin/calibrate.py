@@ -1,6 +1,7 @@
 """Calibrate segment 3 against the published Table I "before" rows, with an identifiability report.
 
-    python -m bha.twin.calibrate [--max-nfev 40] [--out models/twin_params.json]
+    bha calibrate --table1 [--params NAME,...] [--max-nfev 40] [--twin-params START.json] [--out models/twin_params.json]
+    python -m bha.twin.calibrate [--max-nfev 40] [--out models/twin_params.json]   # the same fit, from the packaged file
 
 Least squares (scipy.optimize.least_squares, trust-region reflective, bounded to physically plausible
 values) over the eleven parameters that wear, print tolerance and construction leave free
@@ -198,17 +199,33 @@ def calibrate(
     return params, report
 
 
-def parameter_file(params: TwinParams, report: dict, fit: tuple[str, ...] = FITTED) -> dict:
-    """The parameter file (bha.twin.param_file) of a Table I fit."""
+def parameter_file(params: TwinParams, report: dict, fit: tuple[str, ...] = FITTED, command: str = COMMAND,
+                   start: tuple[str, dict, str] | None = None) -> dict:
+    """The parameter file (bha.twin.param_file) of a Table I fit; with ``start`` (the path, document and
+    SHA-256 of the file the fit started from), that file's values with the fitted ones replaced."""
     import bha
 
-    return {
-        "format": param_file.FORMAT,
-        "fitted_to": {"target": "Table I 'before', segment 3 ([paper] II-C): five rows of three lengths", "command": COMMAND,
-                      "package_version": bha.__version__},
-        "parameters": values(to_vector(params, fit), params, fit),
-        "report": report,
-    }
+    fitted_to = {"target": "Table I 'before', segment 3 ([paper] II-C): five rows of three lengths", "command": command,
+                 "package_version": bha.__version__, "parameters": list(fit)}
+    parameters = values(to_vector(params, fit), params, fit)
+    if start is not None:
+        path, doc, sha = start
+        fitted_to["start"] = {"path": path, "sha256": sha}
+        parameters = {**doc["parameters"], **parameters}  # a fit of a few names keeps the others' values
+    return {"format": param_file.FORMAT, "fitted_to": fitted_to, "parameters": parameters, "report": {**report, "command": command}}
+
+
+def table1_file(start_path: str, fit: tuple[str, ...] = FITTED, max_nfev: int = 40, command: str = COMMAND,
+                verbose: bool = False) -> dict:
+    """The parameter file of a Table I fit of ``fit`` starting from the parameter file ``start_path``."""
+    import hashlib
+
+    from bha.io import read_input_bytes
+
+    sha = hashlib.sha256(read_input_bytes(start_path)).hexdigest()  # recorded: which start file the fit came from
+    doc = param_file.read(start_path)
+    params, report = calibrate(max_nfev, start=apply_values(doc["parameters"]), fit=fit, verbose=verbose)
+    return parameter_file(params, report, fit, command, (start_path, doc, sha))
 
 
 def main() -> None:
@@ -218,8 +235,9 @@ def main() -> None:
                         help=f"parameters to fit (choose from {', '.join(PARAMETERS)})")
     parser.add_argument("--out", type=Path, default=param_file.packaged_path(), help="parameter file to write (json)")
     args = parser.parse_args()
-    params, report = calibrate(args.max_nfev, fit=tuple(args.fit), verbose=True)
-    atomic_write_json(args.out, parameter_file(params, report, tuple(args.fit)))
+    doc = table1_file(str(param_file.packaged_path()), tuple(args.fit), args.max_nfev, verbose=True)
+    report = doc["report"]
+    atomic_write_json(args.out, doc)
     ident = report["identifiability"]
     print(f"calibration: {report['evaluations']} evaluations, {report['wall_s']} s, max |residual| {report['max_abs_residual_mm']:.2f} mm")
     print(f"identifiability: {ident['parameters']} parameters, {ident['data']} data, condition number {ident['condition_number']:.1f}")

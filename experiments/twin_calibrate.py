@@ -57,3 +57,45 @@ def run(config: CalibrateConfig, verbose: bool = False) -> dict[str, Any]:
     doc = log_fit.parameter_file(config.params, fitted, start_doc, config.start_path(), logs, report, COMMAND)
     atomic_write_json(Path(config.out), doc)
     return {**report, "out": str(config.out)}
+
+
+TABLE1_COMMAND = "bha calibrate --table1"
+
+
+@dataclass(frozen=True)
+class Table1Config:
+    """The Table I "before" fit of segment 3 (bha.twin.calibrate), written as a parameter file."""
+
+    out: str  # parameter file to write (the cli's default: the packaged models/twin_params.json)
+    params: tuple[str, ...] = ()  # names of bha.twin.calibrate.PARAMETERS (() = its FITTED eleven)
+    start: str = ""  # parameter file the fit starts from ("" = the packaged one; re-running it is a fixed-point check)
+    max_nfev: int = 40  # residual evaluations (each a Table I measurement, about 1 s)
+
+    def __post_init__(self) -> None:
+        from bha.twin.calibrate import PARAMETERS
+
+        unknown = [n for n in self.params if n not in PARAMETERS]
+        if unknown:
+            raise ValueError(f"params: {unknown[0]!r} is not a Table I fit parameter; choose from {', '.join(PARAMETERS)}")
+        if len(set(self.params)) != len(self.params):
+            raise ValueError(f"params: a name given twice ({', '.join(self.params)})")
+        if self.max_nfev < 1:
+            raise ValueError(f"max_nfev: need >= 1, got {self.max_nfev}")
+
+    def fit(self) -> tuple[str, ...]:
+        from bha.twin.calibrate import FITTED
+
+        return self.params or FITTED
+
+    def start_path(self) -> str:
+        return self.start or str(param_file.packaged_path())
+
+
+def run_table1(config: Table1Config, verbose: bool = False) -> dict[str, Any]:
+    """Fit, write the parameter file to ``config.out``; the report with ``out``."""
+    from bha.twin.calibrate import table1_file
+
+    load_params(config.start_path())  # the start file's values apply, before the minutes of fitting
+    doc = table1_file(config.start_path(), config.fit(), config.max_nfev, TABLE1_COMMAND, verbose)
+    atomic_write_json(Path(config.out), doc)
+    return {**doc["report"], "out": str(config.out)}
