@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from bha.experiments.babble_results import (
     _RESULT_ARRAYS, TrialResult, error_stats, feedback_summary, heldout_errors, result_from_state, result_state, summarise, table,
 )
+from bha.experiments.engine.results import OMIT_DEFAULT
 from bha.experiments.engine.runner import Trial, one_blas_thread
 from bha.io import atomic_savez, atomic_write_bytes, atomic_write_json, atomic_write_text
 from bha.learning.evaluation import Reached, evaluate
@@ -74,7 +75,7 @@ class TrialConfig:
     twin: tuple[tuple[str, Any], ...] = ()
     # the twin's parameter file (bha-twin-params-v1, `--twin-params`; "" = the packaged models/twin_params.json);
     # ``twin`` is applied on top of it, and run_inputs records its SHA-256 so a resume refuses a changed file
-    twin_params: str = ""
+    twin_params: str = field(default="", metadata=OMIT_DEFAULT)
 
     def __post_init__(self) -> None:
         from bha.experiments.engine.limits import COUNT_MAX, EVALUATIONS_MAX, HOLD_MAX_S, RATE_HZ, RUNS_MAX, check_int, check_real

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from bha.experiments.babble import TrialConfig
+from bha.experiments.engine.results import OMIT_DEFAULT
 
 
 @dataclass(frozen=True)
@@ -34,6 +35,7 @@ class SweepConfig:
     seeds: int = 1  # seeds per setting: seed .. seed + seeds - 1
     seed: int = 0
     trial: TrialConfig = field(default_factory=lambda: TrialConfig(feedback=False, heldout=0, trials=1))
+    twin_params: str = field(default="", metadata=OMIT_DEFAULT)  # every run's twin parameter file (TrialConfig.twin_params)
 
     def seed_list(self) -> list[int]:
         return list(range(self.seed, self.seed + self.seeds))
@@ -42,7 +44,7 @@ class SweepConfig:
         from bha.experiments.sweep_params import grid
         from bha.experiments.sweep_runs import make_runs
 
-        return make_runs(replace(self.trial, plant=self.plant), grid([(n, tuple(v)) for n, v in self.axes]), self.seed_list())
+        return make_runs(replace(self.trial, plant=self.plant, twin_params=self.twin_params), grid([(n, tuple(v)) for n, v in self.axes]), self.seed_list())
 
 
 def run_sweep(runs: list, config_doc: dict[str, Any], names: list[str], out: Path | None = None, backend: str = "processes",

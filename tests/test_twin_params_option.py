@@ -119,6 +119,8 @@ def test_babble_s_trial_reads_the_file_once_records_it_and_a_resume_refuses_it_c
     config = config_from_args(parser.parse_args(argv))
     assert config.twin_params == str(slow) and config.model_config().params.pneumatics.conductance == SLOW
     assert TrialConfig(plant="twin").model_config() is None  # nothing to apply: the shipped twin
+    # left out at its default: a run folder written before the field existed still resumes
+    assert "twin_params" not in resume_config_json(TrialConfig()) and resume_config_json(config)["twin_params"] == str(slow)
     assert run_inputs(config)["twin_params"] == slow and run_inputs(TrialConfig())["twin_params"] is None
     rf.write_run_config(tmp_path / "run", resume_config_json(config), "babble", run_inputs(config))
     assert json.loads((tmp_path / "run" / "config.json").read_text())["inputs"]["twin_params"]["sha256"] == rf.sha256(slow)
@@ -130,11 +132,15 @@ def test_babble_s_trial_reads_the_file_once_records_it_and_a_resume_refuses_it_c
 def test_sweep_runs_carry_the_file_and_a_sweep_over_it_is_refused(tmp_path, capsys):
     from bha.experiments.cli.checks import Parser
     from bha.experiments.cli.sweep import _config, add_arguments
+    from bha.experiments.engine.results import to_jsonable
 
     slow = _params(tmp_path, **{"pneumatics.conductance": SLOW})
     parser = Parser(prog="bha sweep")
     add_arguments(parser)
-    runs = _config(parser.parse_args(["babbling.rate=0.1,0.2", "--plant", "twin", "--twin-params", str(slow)])).runs()
+    config = _config(parser.parse_args(["babbling.rate=0.1,0.2", "--plant", "twin", "--twin-params", str(slow)]))
+    runs = config.runs()
+    assert to_jsonable(config)["twin_params"] == str(slow)
+    assert "twin_params" not in to_jsonable(_config(parser.parse_args(["babbling.rate=0.1,0.2", "--plant", "twin"])))
     assert {r.trial.twin_params for r in runs} == {str(slow)}
     assert {r.trial.model_config().params.pneumatics.conductance for r in runs} == {SLOW}
     code, err, _ = _run(["sweep", f"trial.twin_params={slow}", "--plant", "twin", "--out", str(tmp_path / "s")], capsys)

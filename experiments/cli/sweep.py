@@ -64,9 +64,8 @@ def _config(args: argparse.Namespace) -> SweepConfig:
     axes = tuple(parse_axis(s) for s in args.spec)
     samples = args.samples or TrialConfig().samples
     c.check_twin_params_plant(args)
-    trial = TrialConfig(plant=args.plant, feedback=False, heldout=0, trials=1, samples=samples,
-                        eval_every=args.eval_every or min(TrialConfig().eval_every, samples), twin_params=str(args.twin_params or ""))
-    return SweepConfig(axes=axes, plant=args.plant, seeds=args.seeds or 1, seed=args.seed or 0, trial=trial)
+    trial = TrialConfig(feedback=False, heldout=0, trials=1, samples=samples, eval_every=args.eval_every or min(TrialConfig().eval_every, samples))
+    return SweepConfig(axes=axes, plant=args.plant, seeds=args.seeds or 1, seed=args.seed or 0, trial=trial, twin_params=str(args.twin_params or ""))
 
 
 def _delay_config(args: argparse.Namespace) -> DelaySweepConfig:

@@ -16,10 +16,15 @@ import numpy as np
 from bha.io import atomic_savez, atomic_write_bytes, atomic_write_json, atomic_write_text
 
 
+OMIT_DEFAULT = {"omit_default": True}
+
+
 def to_jsonable(obj: Any) -> Any:
-    """Dataclasses, numpy scalars/arrays, tuples and paths to plain JSON types."""
+    """Dataclasses, numpy scalars/arrays, tuples and paths to plain JSON types. A field marked
+    ``metadata=OMIT_DEFAULT`` is left out at its default, so adding it keeps older runs resumable."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: to_jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        return {f.name: to_jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+                if not (f.metadata.get("omit_default") and getattr(obj, f.name) == f.default)}
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
