@@ -103,7 +103,8 @@ class UncertaintyConfig:
 
     @classmethod
     def paper(cls, **overrides: Any) -> "UncertaintyConfig":
-        """Every factor, 4 trajectories, the reduced protocols of OutputSizes: <= 15 min on 2 cores."""
+        """Every factor, 4 trajectories (128 variants), the reduced protocols of OutputSizes. Measured: r = 2
+        (64 variants) took 24 min on the loaded 2-core machine (models/README.md), so r = 4 takes about 45."""
         return cls(**overrides)
 
     @classmethod

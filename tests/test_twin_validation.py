@@ -84,6 +84,8 @@ def test_quick_dyn_vs_kin_json() -> None:
     assert res["gravity_off"]["mean_m"] < res["mean_m"]  # gravity (tip load, shear) adds to the deviation
     assert set(res["contributions"]) >= {"taper", "torsion", "shear", "tip_load", "cable_path", "hysteresis"}
     assert len(res["per_posture"]["error_m"]) == res["n"]
+    lo, hi = res["band_m"]  # the band of the shipped sensitivity run (models/uncertainty.json)
+    assert lo < res["band_nominal_m"] < hi and res["band_source"] == "models/uncertainty.json"
 
 
 def test_pneumatics_rise_times_contract() -> None:
