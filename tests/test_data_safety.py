@@ -203,6 +203,9 @@ def _check_files(folder: Path) -> list[str]:
             assert data[4:8] == b"ftyp", f"{p}: not an mp4"
         elif name.endswith((".md", ".txt", ".csv")):
             data.decode("utf-8")
+        elif name.endswith(".html"):  # the run's report page: complete, from its doctype to its end tag
+            text = data.decode("utf-8")
+            assert text.startswith("<!DOCTYPE html>") and text.endswith("</html>\n"), f"{p}: not a complete HTML page"
         else:
             raise AssertionError(f"{p}: a file bha does not write")
         seen.append(str(p.relative_to(folder)))
