@@ -33,7 +33,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "twin": ("bha.experiments.cli.twin", "record a twin's log (bha-twin-log-v1): random pressure steps, sweeps or goal babbling, optionally with altered parameters"),
     "calibrate": ("bha.experiments.cli.calibrate", "fit named twin parameters to robot logs and write a parameter file (bha-twin-params-v1)"),
     "report": ("bha.experiments.cli.report", "the HTML page of a finished results folder (report.html), or several runs side by side"),
-    "main": ("bha.experiments.cli.main_job", "the main job: one 20 000-sample twin trial with evaluation, feedback, videos and a report (about 3 min 15 s on 2 cores, see README)"),
+    "main": ("bha.experiments.cli.main_job", "the main job: one 20 000-sample twin trial with evaluation, feedback, videos and a report (about 5 min on 2 cores, docs/RESULTS.md)"),
 }
 
 
