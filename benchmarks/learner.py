@@ -141,14 +141,15 @@ class _TimedPlant:
         return self._timed(self._p.settle_many, q_star, seconds)
 
 
-def bench_cc_trial(samples: int = 90_000, repeats: int = 3, range_aware: bool = False) -> dict[str, Any]:
+def bench_cc_trial(samples: int = 90_000, repeats: int = 3, range_aware: bool = False, heldout: int = 500) -> dict[str, Any]:
     """CPU time of one full CC trial, fastest of ``repeats`` (see module docstring), and the plant's share;
-    ``range_aware``: the same trial deploying range-aware commands (keys ``cc_trial_range_aware_*``)."""
+    ``range_aware``: the same trial deploying range-aware commands (keys ``cc_trial_range_aware_*``);
+    ``heldout``: points per held-out set (the benchmark's 500; fewer for a quick check)."""
     from bha.experiments.babble import TrialConfig, babble_trial
     from bha.learning.goal_babbling import BabblingConfig
     from bha.twin.plants import make_plant
 
-    cfg = TrialConfig(plant="cc", samples=samples, trials=1, heldout=500, babbling=BabblingConfig(range_aware=range_aware))
+    cfg = TrialConfig(plant="cc", samples=samples, trials=1, heldout=heldout, babbling=BabblingConfig(range_aware=range_aware))
     make_plant("cc")  # imports (scipy, the range data) are paid once per process, not per trial
     results = []
     best, cpu, wall = _best(lambda: results.append(babble_trial(cfg, lambda seed: make_plant("cc", seed=seed), 0)), repeats)

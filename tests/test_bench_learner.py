@@ -17,7 +17,7 @@ def test_bench_cc_trial_reports_the_fastest_cpu_repeat_and_the_plant_share():
 
 
 def test_bench_cc_trial_times_the_range_aware_trial_under_its_own_keys():
-    r = bench_cc_trial(samples=400, repeats=1, range_aware=True)
+    r = bench_cc_trial(samples=400, repeats=1, range_aware=True, heldout=20)  # the deployment's held-out sets dominate the time
     assert set(r) == {"cc_trial_range_aware_s", "cc_trial_range_aware_cpu_s", "cc_trial_range_aware_wall_s", "cc_trial_range_aware_final_mean_m"}
     assert r["cc_trial_range_aware_s"] == r["cc_trial_range_aware_cpu_s"][0] > 0
 
