@@ -17,7 +17,6 @@ Tiny CC runs only; the table of every hostile case and its answer is docs/USAGE.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import signal
@@ -255,8 +254,15 @@ def uninterrupted(tmp_path_factory) -> dict:
     return {"numbers": _numbers(out), "seconds": time.monotonic() - t0, "files": _check_files(out)}
 
 
+def _default_sigint() -> None:
+    # A shell without job control starts background commands with SIGINT ignored, and a child inherits
+    # that (Python then never raises KeyboardInterrupt): a terminal's bha has the default, so give it that.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(argv: list[str]) -> subprocess.Popen:
-    return subprocess.Popen(BHA + argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    return subprocess.Popen(BHA + argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_default_sigint)
 
 
 def test_runs_killed_at_random_points_leave_only_files_that_parse(tmp_path, uninterrupted):
@@ -383,12 +389,6 @@ def test_sigterm_and_ctrl_c_stop_every_worker_with_one_line(tmp_path, argv, how)
         proc.send_signal(signal.SIGTERM)
     else:
         os.killpg(proc.pid, signal.SIGINT)  # what a terminal sends on Ctrl-C: every process of the group
-        # A first Ctrl-C was once lost (1 of ~10 runs on an idle machine: the run finished with exit 0;
-        # cause not found yet); a user presses it again, and so does this test after 5 s.
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            proc.wait(timeout=5)
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
     err = proc.communicate(timeout=30)[1]
     code, word = (143, "terminated") if how == "SIGTERM" else (130, "interrupted")
     assert proc.returncode == code and err.strip().splitlines() == [f"bha {argv[0]}: {word}"], err
