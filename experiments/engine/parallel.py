@@ -17,6 +17,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Callable, Iterator, Sequence, TypeVar
 
@@ -73,18 +74,42 @@ def die_with_parent(parent: int) -> None:
         os._exit(1)
 
 
+def _wait_gone(processes: Sequence[Any], timeout_s: float) -> list[Any]:
+    """Wait up to ``timeout_s`` until no process of ``processes`` is alive; return those still alive.
+
+    ``join`` alone is not enough: a pool's manager thread may reap a worker at the same moment, and
+    then this thread's ``join`` returns before the exit code is recorded (``is_alive()`` still True for
+    an instant). So wait on the sentinels and re-check until the exit codes are in."""
+    from multiprocessing import connection
+
+    deadline = time.monotonic() + timeout_s
+    while True:
+        alive = [p for p in processes if _is_alive(p)]
+        left = deadline - time.monotonic()
+        if not alive or left <= 0:
+            return alive
+        connection.wait([p.sentinel for p in alive], timeout=min(left, 0.05))
+        time.sleep(0.002)  # an exited worker's code may still be being recorded by the other thread
+
+
+def _is_alive(p: Any) -> bool:
+    try:
+        return bool(p.is_alive())
+    except Exception:  # a process never started or already closed
+        return False
+
+
 def stop_processes(processes: Sequence[Any], grace_s: float = 5.0) -> None:
-    """Terminate multiprocessing processes (SIGTERM), then kill the ones still alive after ``grace_s``."""
+    """Terminate multiprocessing processes (SIGTERM), then kill the ones still alive after ``grace_s``;
+    return once every one is gone (or after a second grace for the killed ones)."""
     for p in processes:
         with contextlib.suppress(Exception):
             if p.is_alive():
                 p.terminate()
-    for p in processes:
+    for p in _wait_gone(processes, grace_s):
         with contextlib.suppress(Exception):
-            p.join(grace_s)
-            if p.is_alive():
-                p.kill()
-                p.join(grace_s)
+            p.kill()
+    _wait_gone(processes, grace_s)
 
 
 def trial_seeds(seed: int, n: int) -> list[int]:
