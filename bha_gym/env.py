@@ -3,6 +3,7 @@
     gymnasium.make("BHAReach-v0")                     # the MuJoCo twin, length commands
     gymnasium.make("BHAReach-v0", plant="cc")         # the constant-curvature plant (Sec. V-A)
     gymnasium.make("BHAReach-v0", action="pressure")  # chamber pressure set-points (twin only)
+    gymnasium.make("BHAReach-v0", randomize=True)     # domain randomisation: a new twin every episode
 
 Action: Box(-1, 1, (9,), float32), one value per bellow (segment-major), mapped affinely onto a
 command box (bha.gym.actions) and clipped to [-1, 1] first: lengths over the box of the actuation
@@ -29,13 +30,27 @@ Sec. IV-A/IV-C, in which the twin settles, Sec. II-B): ``gymnasium.make`` trunca
 ``gymnasium.make("BHAReach-v0", max_episode_steps=N)`` changes it. The unwrapped environment never
 truncates.
 info: ``distance`` [m], ``is_success``, ``saturated`` (the plant could not execute the
-command), ``time`` [s] of the plant.
+command), ``time`` [s] of the plant; after a randomised reset also ``parameters``.
 
 Reset: the plant returns to its home posture (at equilibrium); the target is drawn uniformly from
 ``target_set`` (X* = "grid", K = 120, or the held-out sets "inside" / "outside" of models/targets.json)
 or given as ``options={"target": (3,) [m]}``. The plant's sensor noise is reseeded from the
 environment's ``np_random`` at every reset, so ``reset(seed=s)`` fixes the episode (observations and
 rewards) exactly.
+
+Domain randomisation (twin only): ``randomize=True`` (the default for every reset) or
+``reset(options={"randomize": True})`` (this episode; ``False`` turns it off for one) draws the twin's 31
+uncertain parameters (bha.twin.uncertain: every parameter tagged [assume] in the twin's declarations,
+uniform or log-uniform over its declared range, the table of models/README.md and of ``bha validate
+uncertainty``; segments 1 and 2 derived from segment 3 as in the shipped twin) from ``np_random``, after
+the target and the noise seed, so one seed gives the same target, the same parameters and the same
+episode to the bit. They cover the section, walls, end stops, folds, creep and wrist (in the MJCF and
+its home equilibrium: a new model is compiled, about 0.3-0.6 s per reset, ``python -m
+benchmarks.randomize``), the valves and chambers, the length controller and the marker noise. The
+episode's values are ``env.unwrapped.parameters`` ({name: value}, the shipped ones on an unrandomised
+episode) and, when drawn, reset's ``info["parameters"]``. The CC plant has no physical parameters to
+draw: ``randomize=True`` there is a ValueError, not a silent no-op. Unrandomised episodes run on the
+environment's own twin (``nominal_plant``), unchanged.
 """
 
 from __future__ import annotations
@@ -73,6 +88,8 @@ class BHAReachEnv(gym.Env):
         plant_kwargs: further arguments of the plant's constructor (e.g. sensor noise).
         twin_params: a twin parameter file (bha-twin-params-v1, e.g. written by ``bha calibrate``) whose
             values replace the shipped ones (plant "twin"; read once, here).
+        randomize: domain randomisation by default at every reset (plant "twin"; the module docstring);
+            ``reset(options={"randomize": ...})`` overrides it for one episode.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
@@ -90,6 +107,7 @@ class BHAReachEnv(gym.Env):
         height: int = 240,
         plant_kwargs: dict[str, Any] | None = None,
         twin_params: str | os.PathLike[str] | None = None,
+        randomize: bool = False,
     ) -> None:
         _choice("plant", plant, PLANTS)
         _choice("action", action, ACTIONS)
@@ -108,6 +126,7 @@ class BHAReachEnv(gym.Env):
         if plant_kwargs is not None and (not isinstance(plant_kwargs, dict) or {"seed", "sample_period"} & set(plant_kwargs)):
             raise ValueError("plant_kwargs: need a dict of plant arguments other than seed and sample_period (the environment sets those)")
         plant_kwargs = dict(plant_kwargs or {})
+        _randomizable("randomize", randomize, plant, plant_kwargs)
         if twin_params is not None:
             if plant != "twin":
                 raise ValueError(f"twin_params: a parameter file only with plant='twin', got plant={plant!r}")
@@ -147,22 +166,37 @@ class BHAReachEnv(gym.Env):
         self._target: NDArray[np.float64] | None = None
         self._last = None  # the plant's last Observation
         self._view: Any = None
+        self.randomize = bool(randomize)
+        self.nominal_plant = self.plant  # a randomised episode's twin is built from it; the others run on it
+        self.parameters: dict[str, Any] = {}  # the episode's uncertain parameters (bha.twin.uncertain), twin only
 
     # ---- gymnasium API --------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict[str, NDArray[np.float64]], dict[str, Any]]:
         super().reset(seed=seed)
         options = dict(options or {})
-        unknown = sorted(set(options) - {"target"})
-        if unknown:
-            raise ValueError(f"options: unknown key(s) {unknown}; the only option is 'target'")
+        randomize = reset_options(options, self.randomize, self.plant_name, self.plant_kwargs)
         if "target" in options:
             target = _position(options["target"], "options['target']")
         else:
             target = self.targets[int(self.np_random.integers(len(self.targets)))].copy()
-        self.plant.reseed(int(self.np_random.integers(2**63)))
+        noise_seed = int(self.np_random.integers(2**63))
+        info: dict[str, Any] = {}
+        if randomize:  # drawn after the target and noise seed: a seed's targets do not depend on randomize
+            from bha.twin.uncertain import draw
+
+            plant, self.parameters = draw(self.np_random, self.nominal_plant)
+            info["parameters"] = dict(self.parameters)
+        else:
+            plant = self.nominal_plant
+            if self.plant_name == "twin" and (not self.parameters or plant is not self.plant):
+                from bha.twin.uncertain import factors, nominal
+
+                self.parameters = nominal(plant, factors())
+        self.plant = plant
+        self.plant.reseed(noise_seed)
         self._target = target
         self._last = self.plant.reset()
-        return self._observation(), self._info()
+        return self._observation(), {**self._info(), **info}
 
     def step(self, action: ArrayLike) -> tuple[dict[str, NDArray[np.float64]], float, bool, bool, dict[str, Any]]:
         if self._target is None:
@@ -208,7 +242,10 @@ class BHAReachEnv(gym.Env):
                 from bha.twin.reach import max_reach
 
                 self._view = CCView(self.plant, self.width, self.height, max_reach(self.ranges, self.plant.geometry))
-        return self._view.frame(self._target, np.asarray(self._last.x, dtype=np.float64))
+        palm = np.asarray(self._last.x, dtype=np.float64)
+        if self.plant_name == "twin":  # this episode's twin (a randomised one is another plant than the view's)
+            return self._view.frame(self._target, palm, self.plant.data.qpos)
+        return self._view.frame(self._target, palm)
 
     def __getstate__(self) -> dict[str, Any]:
         # The renderer holds an OpenGL context (and modules); drop it, render() rebuilds it on the next frame.
@@ -245,6 +282,25 @@ def _terminated(achieved: ArrayLike, desired: ArrayLike, tolerance: float, on_su
     d = np.linalg.norm(np.asarray(achieved, dtype=np.float64) - np.asarray(desired, dtype=np.float64), axis=-1)
     t = (d < tolerance) & on_success
     return bool(t) if np.ndim(t) == 0 else t
+
+
+def reset_options(options: dict[str, Any], default: bool, plant: str, plant_kwargs: dict[str, Any]) -> bool:
+    """Check reset's ``options`` (keys target, randomize); whether this episode is randomised."""
+    unknown = sorted(set(options) - {"target", "randomize"})
+    if unknown:
+        raise ValueError(f"options: unknown key(s) {unknown}; the options are 'target' and 'randomize'")
+    randomize = options.get("randomize", default)
+    _randomizable("options['randomize']", randomize, plant, plant_kwargs)
+    return bool(randomize)
+
+
+def _randomizable(name: str, value: Any, plant: str, plant_kwargs: dict[str, Any]) -> None:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name}: need True or False, got {value!r}")
+    if value and plant != "twin":
+        raise ValueError(f"{name}: domain randomisation needs plant='twin' (the CC plant has no uncertain physical parameters)")
+    if value and "model" in plant_kwargs:
+        raise ValueError(f"{name}: not with plant_kwargs['model'] (a randomised twin compiles its own model)")
 
 
 def _choice(name: str, value: Any, choices: tuple[str, ...]) -> None:

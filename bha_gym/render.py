@@ -8,10 +8,15 @@ is chosen at the first frame, also after mujoco was imported (bha.twin.rendering
 with neither, a RuntimeError says what to install. The CC plant has no MuJoCo state: its centre line
 (the CC arcs, bha.twin.kinematics.backbone) is drawn with matplotlib's Agg canvas (no OpenGL needed)
 in the same two views.
+
+The vector env (bha.gym.vector_env) draws env 0, or the first k envs tiled row-major in a grid of
+ceil(sqrt(k)) columns, unused tiles white (:class:`BatchView`): one twin scene posed per env, one CC view
+per env.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -31,8 +36,9 @@ class TwinView:
 
         self._view = SceneView(plant, width, height, cameras=("side", "top"))
 
-    def frame(self, target: NDArray[np.float64], palm: NDArray[np.float64]) -> NDArray[np.uint8]:
-        return self._view.frame(target, palm)
+    def frame(self, target: NDArray[np.float64], palm: NDArray[np.float64], qpos: NDArray[np.float64] | None = None) -> NDArray[np.uint8]:
+        """The plant's posture now, or ``qpos`` (another twin's of the same model layout)."""
+        return self._view.frame(target, palm, qpos=qpos)
 
     def close(self) -> None:
         self._view.close()
@@ -81,3 +87,39 @@ class CCView:
 
     def close(self) -> None:
         self._fig.clear()
+
+
+class BatchView:
+    """Frames of the first ``k`` plants of a batch (TwinBatch or CCBatch), tiled (module docstring)."""
+
+    def __init__(self, plant_name: str, batch: Any, k: int, width: int, height: int, ranges: Any) -> None:
+        self.batch, self.k, self.twin = batch, int(k), plant_name == "twin"
+        if self.twin:  # one scene, posed per env: the scene shows any variant's posture (same joints)
+            self._views: list[Any] = [TwinView(batch.template, width, height)]
+        else:
+            from bha.twin.reach import max_reach
+
+            reach = max_reach(ranges, batch.geometry)
+            self._views = [CCView(batch.plants[i], width, height, reach) for i in range(self.k)]
+        self.cols = math.ceil(math.sqrt(self.k))
+        self.rows = math.ceil(self.k / self.cols)
+
+    def frame(self, targets: NDArray[np.float64], palms: NDArray[np.float64]) -> NDArray[np.uint8]:
+        """(rows * height, cols * 2 * width, 3) uint8: env i's frame in tile (i // cols, i % cols)."""
+        if self.twin:
+            qpos = self.batch.qpos
+            tiles = [self._views[0].frame(targets[i], palms[i], qpos[i]) for i in range(self.k)]
+        else:
+            tiles = [v.frame(targets[i], palms[i]) for i, v in enumerate(self._views)]
+        if self.k == 1:
+            return tiles[0]
+        h, w = tiles[0].shape[:2]
+        out = np.full((self.rows * h, self.cols * w, 3), 255, dtype=np.uint8)
+        for i, tile in enumerate(tiles):
+            r, c = divmod(i, self.cols)
+            out[r * h : (r + 1) * h, c * w : (c + 1) * w] = tile
+        return out
+
+    def close(self) -> None:
+        for v in self._views:
+            v.close()

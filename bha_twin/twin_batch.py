@@ -14,6 +14,10 @@ from another guess than TwinPlant's ``mj_step`` does. A persistent Batch keeps e
 mjSTATE_INTEGRATION row (warm start included) between calls, and the installed docs promise results
 bit-identical to a loop over one MjData per simulation at any thread count.
 
+Variants: ``set_plants({k: plant})`` runs twin k on another TwinPlant's parameters (its own MjModel and
+tick constants, bha.twin.twin_variants), still bit-identical to that single plant; BHAReach-v0's vector
+env uses it for domain randomisation.
+
 Seeds: twin k draws its sensor noise from ``np.random.default_rng(seeds[k])``, by default
 ``seeds = [seed, seed + 1, ..., seed + n - 1]``: twin k is ``TwinPlant(seed=seeds[k])`` to the bit.
 """
@@ -34,6 +38,7 @@ from bha.twin.length_controller import ControllerParams, ControllerState
 from bha.twin.pneumatics import ChamberState
 from bha.twin.twin import NoiseParams, TwinInstabilityError, TwinPlant, _Ticks
 from bha.twin.twin_params import ModelConfig
+from bha.twin.twin_variants import StackedPlant, check_member
 
 
 @dataclass(frozen=True)
@@ -126,6 +131,8 @@ class TwinBatch:
         self._cstate = ControllerState(zeros.copy(), zeros.copy(), zeros.astype(bool), zeros.copy(), zeros.astype(bool))
         self._chambers = ChamberState(zeros.copy(), zeros.copy())
         self._q_star = np.broadcast_to(self.q_home, (self.n, N_BELLOWS)).copy()
+        self.members: list[TwinPlant] = [p] * self.n  # the plant whose parameters twin k runs on
+        self._ticking: TwinPlant | StackedPlant = p  # what the tick loop reads: the template while all share it
         self.reset()
 
     # ---- interface ----------------------------------------------------------------------------------
@@ -133,6 +140,21 @@ class TwinBatch:
         """Restart twin k's sensor-noise generator from ``seed`` (its plant state untouched)."""
         self.seeds[k] = int(seed)
         self._rngs[k] = np.random.default_rng(seed)
+
+    def set_plants(self, plants: dict[int, TwinPlant | None]) -> None:
+        """Run twin k on ``plants[k]``'s parameters (a TwinPlant like the template but for its parameters;
+        None: back to the template's). Its state is stale until it is reset: reset those twins next."""
+        for k, plant in plants.items():
+            k = int(self._ids([k])[0])
+            if plant is not None:
+                check_member(self.template, plant)
+            self.members[k] = self.template if plant is None else plant
+        if all(m is self.template for m in self.members):
+            self._batch.set_models(None)
+            self._ticking = self.template
+        else:
+            self._batch.set_models([m.model for m in self.members])
+            self._ticking = StackedPlant(self.members)
 
     def reset(self, ids: ArrayLike | None = None) -> BatchObservation:
         """Twins ``ids`` (default all) back to the ``home`` keyframe at time 0, as TwinPlant.reset; observe them.
@@ -145,9 +167,10 @@ class TwinBatch:
         self._batch.reset(ids, keyframe=p._key)  # mj_resetDataKeyframe + mj_forward, per twin
         sd, ctrl = self._sd[ids], self._ctrl[ids]
         for i, k in enumerate(ids):  # row by row: the single plant's shapes, so its numbers to the bit
-            ch = self.pneumatics.state(ctrl[i], sd[i, p._len_slice] + p._line_zero)
+            m = self.members[k]
+            ch = m.pneumatics.state(ctrl[i], sd[i, p._len_slice] + m._line_zero)
             self._chambers.p_abs[k], self._chambers.volume[k] = ch.p_abs, ch.volume
-            st = self.controller.initial_state(ctrl[i], p.pots.measured(sd[i]) + p._tick_noise(1, self._rngs[k])[0])
+            st = self.controller.initial_state(ctrl[i], m.pots.measured(sd[i]) + m._tick_noise(1, self._rngs[k])[0])
             for name in ("integral", "q_filt", "holding", "last_e", "last_push"):
                 getattr(self._cstate, name)[k] = getattr(st, name)
             self._q_star[k] = self.q_home
@@ -172,7 +195,7 @@ class TwinBatch:
         self._advance(self.template._ticks_of(seconds), None, setpoint)
         pressures, q_true = self.pneumatics.gauge(self._chambers), self.true_lengths
         for k, r in enumerate(self._rngs):  # the controller's bumpless restart draws one noise row, as the single plant
-            st = self.controller.initial_state(pressures[k], q_true[k] + self.template._tick_noise(1, r)[0])
+            st = self.controller.initial_state(pressures[k], q_true[k] + self.members[k]._tick_noise(1, r)[0])
             for name in ("integral", "q_filt", "holding", "last_e", "last_push"):
                 getattr(self._cstate, name)[k] = getattr(st, name)
         self._q_star = q_true
@@ -187,7 +210,7 @@ class TwinBatch:
     @property
     def true_lengths(self) -> NDArray[np.float64]:
         """(N, 9) noise-free differenced potentiometer lengths [m]."""
-        return self.template.pots.measured(self._sd)
+        return self._ticking.pots.measured(self._sd)
 
     @property
     def effector(self) -> NDArray[np.float64]:
@@ -218,12 +241,12 @@ class TwinBatch:
 
     def _advance(self, ticks: int, q_star: NDArray[np.float64] | None, setpoint: NDArray[np.float64] | None) -> None:
         """``ticks`` ticks of every twin: one physics call per tick for all N."""
-        p, b, nstep = self.template, self._batch, self.template._nstep
+        b, nstep = self._batch, self.template._nstep
         if setpoint is None:  # each twin's noise from its own generator, in the single plant's shapes
-            noise = np.stack([p._tick_noise(ticks, r) for r in self._rngs], axis=1)  # (ticks, N, 9)
+            noise = np.stack([m._tick_noise(ticks, r) for m, r in zip(self.members, self._rngs)], axis=1)  # (ticks, N, 9)
         else:
             noise = np.zeros((0, N_BELLOWS))
-        loop = _Ticks(p, lambda: self._sd, self._ctrl, lambda: b.step(nstep=nstep), self._cstate, self._chambers)
+        loop = _Ticks(self._ticking, lambda: self._sd, self._ctrl, lambda: b.step(nstep=nstep), self._cstate, self._chambers)
         try:
             loop.run(ticks, q_star, noise, setpoint)
         finally:
@@ -234,15 +257,14 @@ class TwinBatch:
 
     def _observe(self, ids: NDArray[np.intp] | None) -> BatchObservation:
         """Read twins ``ids`` (default all), each drawing its observation noise as TwinPlant._observe does."""
-        p = self.template
         ids = np.arange(self.n) if ids is None else ids
         q_true, x_true = self.true_lengths[ids], self.effector[ids]
         q, x = q_true.copy(), x_true.copy()
         for i, k in enumerate(ids):
-            r = self._rngs[k]
-            q[i] = q_true[i] + p._tick_noise(1, r)[0]
-            if self.noise.marker_noise > 0:
-                x[i] = x_true[i] + r.normal(0.0, self.noise.marker_noise, 3)
+            r, m = self._rngs[k], self.members[k]
+            q[i] = q_true[i] + m._tick_noise(1, r)[0]
+            if m.noise.marker_noise > 0:
+                x[i] = x_true[i] + r.normal(0.0, m.noise.marker_noise, 3)
         sat = self.controller.saturated(self._cstate).any(axis=1)[ids]
         return BatchObservation(q=q, x=x, t=self._time[ids].copy(), saturated=sat, q_true=q_true, x_true=x_true,
                                 pressure=self.pressures[ids])

@@ -1,12 +1,9 @@
 """Global sensitivity of the twin's answers to its assumed parameters (`bha validate uncertainty`).
 
-The factors are every parameter tagged [assume] in the twin's dataclasses (bha.twin.param_meta), over
-the plausible range stated beside it: the model's (bha.twin.twin_params), the length controller's and the
-sensors'. A field that every segment has (e.g. ``stop_min``) is one factor, set on segment 3, from which
-segments 1 and 2 are derived as in the shipped twin; a per-segment tuple (the folds' yield forces) moves
-all its entries together from their lows to their highs. A factor tagged ``log`` is sampled
-log-uniformly. Calibrated values stay at the calibration: the band says how much the assumptions move
-the answers of the twin as shipped, not of a re-fitted one.
+The factors are the twin's uncertain parameters (bha.twin.uncertain: every parameter tagged [assume],
+over its declared range; the same table the environment's domain randomisation draws from). Calibrated
+values stay at the calibration: the band says how much the assumptions move the answers of the twin as
+shipped, not of a re-fitted one.
 
 Method: Morris elementary effects (SALib: ``SALib.sample.morris``, ``SALib.analyze.morris``), r
 trajectories of D + 1 points on a 4-level grid; every point runs the outputs of
@@ -28,60 +25,19 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import NDArray
 
-from bha.twin.length_controller import ControllerParams
-from bha.twin.param_meta import rows
-from bha.twin.twin import NoiseParams
-from bha.twin.twin_params import ModelConfig, default_params, derived_params, replace_path
+from bha.twin.uncertain import Factor, factors, perturbed
 from bha.experiments.engine.parallel import run_parallel
 from bha.experiments.uncertainty_outputs import OUTPUTS, OutputSizes, Variant, outputs
 
-SEGMENT = "params.segments[2]."
-
-
-@dataclass(frozen=True)
-class Factor:
-    """One uncertain parameter: its dotted path (``params.``, ``controller.`` or ``noise.``) and range."""
-
-    name: str
-    low: Any
-    high: Any
-    source: str
-    why: str
-    log: bool = False
-
-    def value(self, u: float) -> Any:
-        """The parameter's value at ``u`` in [0, 1] along its range."""
-        lo, hi = np.asarray(self.low, dtype=float), np.asarray(self.high, dtype=float)
-        v = lo * (hi / lo) ** u if self.log else lo + u * (hi - lo)
-        return tuple(float(x) for x in v) if v.ndim else float(v)
-
-
-def factors() -> list[Factor]:
-    """Every assumed parameter of the shipped twin with its range (module docstring)."""
-    out: dict[str, Factor] = {}
-    sources = (("params.", default_params()), ("controller.", ControllerParams()), ("noise.", NoiseParams()))
-    for prefix, obj in sources:
-        for path, _, meta in rows(obj, prefix):
-            if meta["lo"] is None or (path.startswith("params.segments[") and not path.startswith(SEGMENT)):
-                continue  # segments 1 and 2 follow segment 3
-            name = path.replace(SEGMENT, "params.segments[*].")
-            out[name] = Factor(name, meta["lo"], meta["hi"], meta["source"], meta["why"], bool(meta["log"]))
-    return list(out.values())
-
-
 def variant(point: NDArray[np.float64], names: list[Factor]) -> Variant:
     """The twin at ``point`` (one u in [0, 1] per factor)."""
-    objs: dict[str, Any] = {"params": default_params(), "controller": ControllerParams(), "noise": NoiseParams()}
-    for f, u in zip(names, point):
-        head, _, path = f.name.replace("params.segments[*].", SEGMENT).partition(".")
-        objs[head] = replace_path(objs[head], path, f.value(float(u)))
-    return Variant(replace(ModelConfig(), params=derived_params(objs["params"])), objs["controller"], objs["noise"])
+    return Variant(*perturbed(point, names))
 
 
 @dataclass(frozen=True)

@@ -128,3 +128,33 @@ def _cc_row(o, k: int | None = None) -> np.ndarray:
     if k is None:
         return np.concatenate([o.q, o.x, [o.t], o.extra["q_true"], [float(o.saturated)]])
     return np.concatenate([o.q[k], o.x[k], [o.t[k]], o.q_true[k], [float(o.saturated[k])]])
+
+
+def test_twins_on_their_own_parameter_variants_equal_those_single_plants() -> None:
+    """set_plants: twin 1 on a drawn variant (bha.twin.uncertain.draw), twin 0 on the template; each
+    equals its single plant to the bit through steps and a hold, and set_plants({1: None}) goes back."""
+    from bha.twin.uncertain import draw
+
+    batch = TwinBatch(2, seed=3)
+    variant, _ = draw(np.random.default_rng(0), batch.template)
+    batch.set_plants({1: variant})
+    single = [TwinPlant(seed=3), variant]
+    single[1].reseed(4), batch.reseed(1, 4)  # both from a fresh generator (the constructors drew a reset each)
+    o = batch.reset()
+    got, want = [np.stack([_row(o, k) for k in range(2)])], [np.stack([_row(s.reset()) for s in single])]
+    for q in _commands(4, 2, batch.q_home):
+        o = batch.step(q)
+        got.append(np.stack([_row(o, k) for k in range(2)]))
+        want.append(np.stack([_row(s.step(q[k])) for k, s in enumerate(single)]))
+    p = np.full((2, 9), 0.4)
+    o = batch.hold_pressure(p, 0.4)
+    got.append(np.stack([_row(o, k) for k in range(2)]))
+    want.append(np.stack([_row(s.hold_pressure(p[k], 0.4)) for k, s in enumerate(single)]))
+    assert_same_bits(np.stack(got), np.stack(want))
+    assert np.abs(got[-1][0] - got[-1][1]).max() > 1e-3  # the variant moves differently
+    batch.set_plants({1: None})
+    assert batch.members[1] is batch.template and batch._batch.models is None
+    with pytest.raises(ValueError, match="^plant: need a TwinPlant"):
+        batch.set_plants({0: "twin"})
+    with pytest.raises(ValueError, match="^plant: differs from the batch's twins in sample_period"):
+        batch.set_plants({0: TwinPlant(sample_period=0.4)})
