@@ -6,7 +6,9 @@ time, median of ``draws`` seeded resets:
 
 * reset_nominal_s: ``reset()`` without randomisation (the plant back home);
 * reset_randomize_s: ``reset(options={"randomize": True})``;
-* of it compile_s: the new model alone (build_spec, home and relaxed equilibria, mj_compile), and
+* reset_runtime_s: ``reset(options={"randomize": "runtime"})`` (the 12 parameters that need no model);
+* of it compile_s: the new model alone (bha.twin.uncertain.variant_model: build_spec, the home and
+  relaxed equilibria, mj_compile), and
   plant_s: the TwinPlant around it (sensors, controller, chambers, first reset);
 * episode_s: the 100 steps of one episode (random length actions), for scale;
 * vector_reset_randomize_s: a 4-env vector env's ``reset(options={"randomize": True})`` (4 draws).
@@ -35,18 +37,19 @@ def _median(fn: Any, k: int) -> float:  # noqa: ANN401 - a callable of the draw 
 def bench_randomize(draws: int = 5) -> dict[str, Any]:
     from bha.gym.env import BHAReachEnv
     from bha.gym.vector_env import BHAReachVectorEnv
-    from bha.twin.twin import TwinPlant, compiled_model
-    from bha.twin.uncertain import factors, perturbed
+    from bha.twin.twin import TwinPlant
+    from bha.twin.uncertain import factors, perturbed, variant_model
 
     env = BHAReachEnv()
     env.reset(seed=0)
     out: dict[str, Any] = {"draws": draws}
     out["reset_nominal_s"] = _median(lambda i: env.reset(seed=i), draws)
     out["reset_randomize_s"] = _median(lambda i: env.reset(seed=i, options={"randomize": True}), draws)
+    out["reset_runtime_s"] = _median(lambda i: env.reset(seed=i, options={"randomize": "runtime"}), draws)
     names, base = factors(), env.nominal_plant
     variants = [perturbed(np.random.default_rng(i).uniform(0, 1, len(names)), names) for i in range(draws)]
     models: list[Any] = []
-    out["compile_s"] = _median(lambda i: models.append(compiled_model.__wrapped__(variants[i][0], base.geometry)), draws)
+    out["compile_s"] = _median(lambda i: models.append(variant_model(variants[i][0], base.geometry)), draws)
     out["plant_s"] = _median(lambda i: TwinPlant(config=variants[i][0], controller=variants[i][1], noise=variants[i][2],
                                                  model=models[i]), draws)
     actions = np.random.default_rng(0).uniform(-1, 1, (100, 9)).astype(np.float32)

@@ -44,13 +44,15 @@ uncertain parameters (bha.twin.uncertain: every parameter tagged [assume] in the
 uniform or log-uniform over its declared range, the table of models/README.md and of ``bha validate
 uncertainty``; segments 1 and 2 derived from segment 3 as in the shipped twin) from ``np_random``, after
 the target and the noise seed, so one seed gives the same target, the same parameters and the same
-episode to the bit. They cover the section, walls, end stops, folds, creep and wrist (in the MJCF and
-its home equilibrium: a new model is compiled, about 0.3-0.6 s per reset, ``python -m
-benchmarks.randomize``), the valves and chambers, the length controller and the marker noise. The
-episode's values are ``env.unwrapped.parameters`` ({name: value}, the shipped ones on an unrandomised
-episode) and, when drawn, reset's ``info["parameters"]``. The CC plant has no physical parameters to
-draw: ``randomize=True`` there is a ValueError, not a silent no-op. Unrandomised episodes run on the
-environment's own twin (``nominal_plant``), unchanged.
+episode to the bit. 19 of them shape the MJCF and its home equilibrium (section, walls, end stops,
+folds, creep, wrist), so such a reset compiles a new model (about 0.4 s, ``python -m
+benchmarks.randomize``); a draw without a static equilibrium is drawn again. ``randomize="runtime"``
+draws only the other 12, which the model builder never reads (the valves and chambers, the length
+controller, the marker noise): no compile, the twin runs on a copy of the model. The episode's values
+are ``env.unwrapped.parameters`` ({name: value} of all 31, the shipped ones where not drawn) and, when
+drawn, reset's ``info["parameters"]``. The CC plant has no physical parameters to draw: randomising it
+is a ValueError, not a silent no-op. Unrandomised episodes run on the environment's own twin
+(``nominal_plant``), unchanged.
 """
 
 from __future__ import annotations
@@ -88,8 +90,9 @@ class BHAReachEnv(gym.Env):
         plant_kwargs: further arguments of the plant's constructor (e.g. sensor noise).
         twin_params: a twin parameter file (bha-twin-params-v1, e.g. written by ``bha calibrate``) whose
             values replace the shipped ones (plant "twin"; read once, here).
-        randomize: domain randomisation by default at every reset (plant "twin"; the module docstring);
-            ``reset(options={"randomize": ...})`` overrides it for one episode.
+        randomize: domain randomisation by default at every reset (plant "twin"; the module docstring):
+            False, True (= "all") or "runtime"; ``reset(options={"randomize": ...})`` overrides it for one
+            episode.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
@@ -107,7 +110,7 @@ class BHAReachEnv(gym.Env):
         height: int = 240,
         plant_kwargs: dict[str, Any] | None = None,
         twin_params: str | os.PathLike[str] | None = None,
-        randomize: bool = False,
+        randomize: bool | str = False,
     ) -> None:
         _choice("plant", plant, PLANTS)
         _choice("action", action, ACTIONS)
@@ -166,7 +169,7 @@ class BHAReachEnv(gym.Env):
         self._target: NDArray[np.float64] | None = None
         self._last = None  # the plant's last Observation
         self._view: Any = None
-        self.randomize = bool(randomize)
+        self.randomize = _scope(randomize)  # False, "all" (True) or "runtime"
         self.nominal_plant = self.plant  # a randomised episode's twin is built from it; the others run on it
         self.parameters: dict[str, Any] = {}  # the episode's uncertain parameters (bha.twin.uncertain), twin only
 
@@ -184,7 +187,7 @@ class BHAReachEnv(gym.Env):
         if randomize:  # drawn after the target and noise seed: a seed's targets do not depend on randomize
             from bha.twin.uncertain import draw
 
-            plant, self.parameters = draw(self.np_random, self.nominal_plant)
+            plant, self.parameters = draw(self.np_random, self.nominal_plant, randomize)
             info["parameters"] = dict(self.parameters)
         else:
             plant = self.nominal_plant
@@ -284,23 +287,31 @@ def _terminated(achieved: ArrayLike, desired: ArrayLike, tolerance: float, on_su
     return bool(t) if np.ndim(t) == 0 else t
 
 
-def reset_options(options: dict[str, Any], default: bool, plant: str, plant_kwargs: dict[str, Any]) -> bool:
-    """Check reset's ``options`` (keys target, randomize); whether this episode is randomised."""
+def reset_options(options: dict[str, Any], default: bool | str, plant: str, plant_kwargs: dict[str, Any]) -> bool | str:
+    """Check reset's ``options`` (keys target, randomize); this episode's randomisation: False, "all" or
+    "runtime" (bha.twin.uncertain.draw's scopes)."""
     unknown = sorted(set(options) - {"target", "randomize"})
     if unknown:
         raise ValueError(f"options: unknown key(s) {unknown}; the options are 'target' and 'randomize'")
     randomize = options.get("randomize", default)
     _randomizable("options['randomize']", randomize, plant, plant_kwargs)
-    return bool(randomize)
+    return _scope(randomize)
+
+
+def _scope(value: bool | str) -> bool | str:
+    """True -> "all", False -> False; the scope names (checked by _randomizable) as they are."""
+    if isinstance(value, str):
+        return value
+    return "all" if value else False
 
 
 def _randomizable(name: str, value: Any, plant: str, plant_kwargs: dict[str, Any]) -> None:
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name}: need True or False, got {value!r}")
+    if not (isinstance(value, (bool, np.bool_)) or value in ("all", "runtime")):
+        raise ValueError(f"{name}: need True (= 'all'), 'runtime' or False, got {value!r}")
     if value and plant != "twin":
         raise ValueError(f"{name}: domain randomisation needs plant='twin' (the CC plant has no uncertain physical parameters)")
-    if value and "model" in plant_kwargs:
-        raise ValueError(f"{name}: not with plant_kwargs['model'] (a randomised twin compiles its own model)")
+    if value and value != "runtime" and "model" in plant_kwargs:
+        raise ValueError(f"{name}: not with plant_kwargs['model'] (a randomised twin compiles its own model; 'runtime' keeps it)")
 
 
 def _choice(name: str, value: Any, choices: tuple[str, ...]) -> None:

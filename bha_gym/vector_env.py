@@ -169,7 +169,7 @@ class BHAReachVectorEnv(VectorEnv):
         self.spec_env.close()
 
     # ---- internals ------------------------------------------------------------------------------------
-    def _begin(self, ids: NDArray[np.intp], targets: NDArray[np.float64] | None, randomize: bool) -> Any:
+    def _begin(self, ids: NDArray[np.intp], targets: NDArray[np.float64] | None, randomize: bool | str) -> Any:
         """New episodes for envs ``ids``: each draws its target, noise seed and (``randomize``) twin as
         BHAReachEnv.reset does; returns their first observations (rows of ``ids``)."""
         variants: dict[int, Any] = {}
@@ -190,12 +190,12 @@ class BHAReachVectorEnv(VectorEnv):
         self._ended[ids] = False
         return self.plant.reset(ids)
 
-    def _variant(self, rng: np.random.Generator, randomize: bool) -> tuple[Any, dict[str, Any]]:
+    def _variant(self, rng: np.random.Generator, randomize: bool | str) -> tuple[Any, dict[str, Any]]:
         """(the env's twin for the episode or None for the batch's own, its parameter values)."""
         from bha.twin.uncertain import draw, factors, nominal
 
         if randomize:
-            return draw(rng, self.plant.template)
+            return draw(rng, self.plant.template, randomize)
         if self._nominal is None:
             self._nominal = nominal(self.plant.template, factors())
         return None, dict(self._nominal)

@@ -10,6 +10,9 @@ A field that every segment has (e.g. ``stop_min``) is one factor, set on segment
 and 2 are derived as in the shipped twin; a per-segment tuple (the folds' yield forces) moves all its
 entries together from their lows to their highs. A factor tagged ``log`` is log-uniform over its range.
 Calibrated values stay at the calibration.
+
+A twin at a drawn point (:func:`draw`) needs a new model for 19 of the 31 factors (they shape the MJCF
+and its home equilibrium); the other 12 (:func:`runtime`) live in Python and change on the same model.
 """
 
 from __future__ import annotations
@@ -21,12 +24,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from bha.twin.geometry import BHAGeometry
 from bha.twin.length_controller import ControllerParams
 from bha.twin.param_meta import rows
 from bha.twin.twin import NoiseParams, TwinPlant, compiled_model
 from bha.twin.twin_params import ModelConfig, default_params, derived_params, replace_path
 
 SEGMENT = "params.segments[2]."
+SCOPES = ("all", "runtime")  # what a draw changes: every factor, or those that need no new model (runtime())
+REDRAWS = 10  # draws of one reset at most (a draw without a static equilibrium is drawn again)
 
 
 @dataclass(frozen=True)
@@ -99,14 +105,49 @@ def nominal(plant: TwinPlant, names: list[Factor]) -> dict[str, Any]:
     return out
 
 
-def draw(rng: np.random.Generator, base: TwinPlant) -> tuple[TwinPlant, dict[str, Any]]:
-    """A twin with every factor drawn from its range (one ``rng.uniform`` call of len(factors()) values),
+def runtime(f: Factor) -> bool:
+    """Whether changing ``f`` needs no new model: the model builder (bha.twin.model_builder) reads none of
+    the valves' and chambers' parameters (bha.twin.pneumatics, in Python), the length controller's or the
+    sensors'; every other factor shapes the MJCF (section, walls, end stops, folds, creep, wrist) and so
+    its home equilibrium."""
+    return f.name.startswith(("params.pneumatics.", "controller.", "noise."))
+
+
+def draw(rng: np.random.Generator, base: TwinPlant, scope: str = "all") -> tuple[TwinPlant, dict[str, Any]]:
+    """A twin with factors drawn from their ranges (one ``rng.uniform`` call, one value per factor drawn),
     built like ``base`` (sample period, geometry, threads; its config, controller and sensors the starting
-    point); returns the twin and the drawn values. Compiles a new model: about a second (docs/USAGE.md)."""
-    names = factors()
-    point = rng.uniform(0.0, 1.0, len(names))
-    config, controller, noise = perturbed(point, names, base.config, base._controller_params, base.noise)
-    model = compiled_model.__wrapped__(config, base.geometry)  # past the cache: a draw is never built twice
-    plant = TwinPlant(seed=0, sample_period=base.sample_period, noise=noise, config=config, geometry=base.geometry,
-                      controller=controller, model=model, threads=base.threads)
-    return plant, values(point, names)
+    point); returns the twin and every factor's value in it.
+
+    scope: "all" (every factor; compiles a new model, docs/USAGE.md gives the cost) or "runtime" (the 12
+    factors of :func:`runtime`: the twin runs on a copy of ``base``'s model, no compile).
+
+    A draw whose model has no static home or relaxed equilibrium (the builder's Newton solves miss their
+    tolerance: 1 of 40 seeded draws in tests/test_gym_randomize.py) is drawn again from ``rng``, up to
+    REDRAWS times: the draws stay a function of the generator's state, so seeded as ever.
+    """
+    if scope not in SCOPES:
+        raise ValueError(f"scope: choose one of {', '.join(SCOPES)}, got {scope!r}")
+    names = factors() if scope == "all" else [f for f in factors() if runtime(f)]
+    for _ in range(REDRAWS):
+        point = rng.uniform(0.0, 1.0, len(names))
+        config, controller, noise = perturbed(point, names, base.config, base._controller_params, base.noise)
+        try:
+            model = variant_model(config, base.geometry) if scope == "all" else base.model
+        except RuntimeError as exc:  # solve_home / solve_relaxed: no twin at this point of the ranges
+            last = exc
+            continue
+        plant = TwinPlant(seed=0, sample_period=base.sample_period, noise=noise, config=config, geometry=base.geometry,
+                          controller=controller, model=model, threads=base.threads)
+        return plant, {**nominal(base, factors()), **values(point, names)}
+    raise RuntimeError(f"randomize: {REDRAWS} draws in a row gave no twin with a static equilibrium (the last: {last})")
+
+
+def variant_model(config: ModelConfig, geometry: BHAGeometry) -> Any:  # noqa: ANN401 - a mujoco.MjModel
+    """The compiled model of a drawn variant: past compiled_model's cache (a draw is never built twice,
+    and 64 cached variants would hold their memory), with BLAS on one thread. The home and relaxed
+    equilibria's pseudo-inverses then sum in one order in any process (the same bits), and on a shared
+    2-core machine two OpenBLAS threads made the compile 3.6x slower (1.28 s against 0.35 s a model)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return compiled_model.__wrapped__(config, geometry)
