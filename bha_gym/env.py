@@ -45,8 +45,9 @@ uniform or log-uniform over its declared range, the table of models/README.md an
 uncertainty``; segments 1 and 2 derived from segment 3 as in the shipped twin) from ``np_random``, after
 the target and the noise seed, so one seed gives the same target, the same parameters and the same
 episode to the bit. 19 of them shape the MJCF and its home equilibrium (section, walls, end stops,
-folds, creep, wrist), so such a reset compiles a new model (about 0.4 s, ``python -m
-benchmarks.randomize``); a draw without a static equilibrium is drawn again. ``randomize="runtime"``
+folds, creep, wrist), so such a reset compiles a new model (0.2-0.5 s on the loaded 2-core
+machine, ``python -m benchmarks.randomize``); a draw without a static equilibrium is drawn again.
+Segment-1/2 values of a ``twin_params`` file are re-derived from segment 3 there. ``randomize="runtime"``
 draws only the other 12, which the model builder never reads (the valves and chambers, the length
 controller, the marker noise): no compile, the twin runs on a copy of the model. The episode's values
 are ``env.unwrapped.parameters`` ({name: value} of all 31, the shipped ones where not drawn) and, when
