@@ -122,8 +122,9 @@ def draw(rng: np.random.Generator, base: TwinPlant, scope: str = "all") -> tuple
     factors of :func:`runtime`: the twin runs on a copy of ``base``'s model, no compile).
 
     A draw whose model has no static home or relaxed equilibrium (the builder's Newton solves miss their
-    tolerance: of BHAReach-v0's seeds 1000-1039, seed 1004's first draw, tests/test_gym_randomize.py) is drawn again from ``rng``, up to
-    REDRAWS times: the draws stay a function of the generator's state, so seeded as ever.
+    tolerance: of BHAReach-v0's seeds 1000-1039, seed 1004's first draw, tests/test_gym_randomize.py) is
+    drawn again from ``rng``, up to REDRAWS times: the draws stay a function of the generator's state, so
+    seeded as ever.
     """
     if scope not in SCOPES:
         raise ValueError(f"scope: choose one of {', '.join(SCOPES)}, got {scope!r}")
