@@ -8,14 +8,15 @@ path (project_one, forward_one) rather than the vectorised ``forward``: the two 
 
 from __future__ import annotations
 
+from typing import Iterable, Sequence
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from bha.twin.cc_plant import CCPlant
-from bha.twin.geometry import BHAGeometry
+from bha.twin.cc_plant import CCPlant, check_seconds
+from bha.twin.geometry import N_BELLOWS, BHAGeometry
 from bha.twin.ranges import ActuationRanges
 from bha.twin.twin_batch import BatchObservation, batch_array, batch_ids, seeds_of
-from bha.learning.plant import Observation
 
 
 class CCBatch:
@@ -39,17 +40,18 @@ class CCBatch:
     def reset(self, ids: ArrayLike | None = None) -> BatchObservation:
         """Plants ``ids`` (default all) back home at t = 0; their observations (rows in sorted ``ids`` order)."""
         idx = self._ids(ids)
-        return _stack([self.plants[k].reset() for k in idx])
+        for k in idx:  # CCPlant.reset: time 0, then the home command for no time
+            self.plants[k].t = 0.0
+        return self._rows(idx, [self.plants[k].q_home for k in idx], 0.0)
 
     def step(self, q_star: ArrayLike) -> BatchObservation:
         """Command postures q_star (N, 9) [m] for one sample period."""
-        q = self._check(q_star)
-        return _stack([p.step(q[k]) for k, p in enumerate(self.plants)])
+        return self._rows(range(self.n), self._check(q_star), self.sample_period)
 
     def settle(self, q_star: ArrayLike, seconds: float = 20.0) -> BatchObservation:
         """Hold q_star (N, 9) for ``seconds`` (instant: the time advances)."""
         q = self._check(q_star)
-        return _stack([p.settle(q[k], seconds) for k, p in enumerate(self.plants)])
+        return self._rows(range(self.n), q, check_seconds(seconds))
 
     def _ids(self, ids: ArrayLike | None) -> NDArray[np.intp]:
         return batch_ids(ids, self.n)
@@ -57,9 +59,15 @@ class CCBatch:
     def _check(self, q_star: ArrayLike) -> NDArray[np.float64]:
         return batch_array(q_star, "q_star", self.n)
 
-
-def _stack(obs: list[Observation]) -> BatchObservation:
-    return BatchObservation(
-        q=np.stack([o.q for o in obs]), x=np.stack([o.x for o in obs]), t=np.array([o.t for o in obs]),
-        saturated=np.array([bool(o.saturated) for o in obs]), q_true=np.stack([o.extra["q_true"] for o in obs]),
-    )
+    def _rows(self, ids: Iterable[int], commands: Sequence[NDArray[np.float64]], dt: float) -> BatchObservation:
+        """Plants ``ids`` run ``commands`` (checked (9,) rows) for ``dt``, each through CCPlant's own step
+        (so its numbers to the bit), written straight into the batch's arrays: no Observation per plant,
+        which cost more than the kinematics (issue 22)."""
+        ids = list(ids)
+        m = len(ids)
+        q, x, q_true, t, sat = np.empty((m, N_BELLOWS)), np.empty((m, 3)), np.empty((m, N_BELLOWS)), np.empty(m), np.empty(m, dtype=bool)
+        for i, k in enumerate(ids):
+            p = self.plants[k]
+            q[i], x[i], q_true[i], sat[i] = p._execute(commands[i], dt)
+            t[i] = p.t
+        return BatchObservation(q=q, x=x, t=t, saturated=sat, q_true=q_true)

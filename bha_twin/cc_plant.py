@@ -24,6 +24,13 @@ from bha.learning.plant import Observation
 _sum = np.add.reduce  # ndarray.sum without its Python wrapper (the per-sample hot path)
 
 
+def check_seconds(seconds: float) -> float:
+    """A hold time [s] as a float, or a ValueError naming ``seconds``."""
+    if not np.isfinite(seconds) or seconds < 0:
+        raise ValueError(f"seconds: must be finite and >= 0, got {seconds}")
+    return float(seconds)
+
+
 @dataclass(frozen=True)
 class CCState:
     """Snapshot of a CCPlant: all that determines its future (the condition is the experiment's)."""
@@ -134,6 +141,14 @@ class CCPlant:
             raise ValueError(f"q_star: expected shape ({N_BELLOWS},), got {q_star.shape}")
         if not math.isfinite(_sum(q_star)):  # one cheap test per sample; as_array names the entry
             as_array(q_star, "q_star", N_BELLOWS)
+        q, x, q_true, sat = self._execute(q_star, dt)
+        return Observation(q=q, x=x, t=self.t, saturated=sat, extra={"q_true": q_true, "q_star": q_star})
+
+    def _execute(self, q_star: NDArray[np.float64], dt: float) -> tuple[NDArray, NDArray, NDArray, bool]:
+        """Run a checked (9,) float64 command for ``dt``: (q_measured, x_measured, q_true, saturated).
+
+        The step without its Observation, so that CCBatch can write N plants' rows into its arrays.
+        """
         if self._drifting or self.q_noise_std > 0 or self.x_noise_std > 0:
             q, x, q_true, sat = self._observe(q_star)
         else:  # the stationary, noise-free plant of a learning loop: _observe's 1-D path, inlined
@@ -144,7 +159,7 @@ class CCPlant:
             q, x = q_true, forward_one(q_true, self.geometry)
         self.t += dt
         self.q_true = q_true
-        return Observation(q=q, x=x, t=self.t, saturated=sat, extra={"q_true": q_true, "q_star": q_star})
+        return q, x, q_true, sat
 
     def reset(self) -> Observation:
         """Back to the home posture at t = 0."""
@@ -157,9 +172,7 @@ class CCPlant:
 
     def settle(self, q_star: ArrayLike, seconds: float = 20.0) -> Observation:
         """Hold q* for ``seconds``; the CC plant is instant, so this is :meth:`step` with more time."""
-        if not np.isfinite(seconds) or seconds < 0:
-            raise ValueError(f"seconds: must be finite and >= 0, got {seconds}")
-        return self._single(q_star, float(seconds))
+        return self._single(q_star, check_seconds(seconds))
 
     def settle_many(self, q_star: ArrayLike, seconds: float = 20.0) -> tuple[NDArray, NDArray, NDArray]:
         """Batch :meth:`settle` for independent postures, as an evaluation does.

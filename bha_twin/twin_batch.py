@@ -20,6 +20,7 @@ Seeds: twin k draws its sensor noise from ``np.random.default_rng(seeds[k])``, b
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 
@@ -73,6 +74,9 @@ def batch_ids(ids: ArrayLike | None, n: int) -> NDArray[np.intp]:
 
 def batch_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
     """An (n, 9) finite command array, or a ValueError naming ``name``."""
+    if (type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n, N_BELLOWS)
+            and math.isfinite(np.add.reduce(value, axis=None))):
+        return value  # a loop's float64 commands: all finite iff their sum is (else the full check names the entry)
     a = as_array(value, name, N_BELLOWS)
     if a.shape != (n, N_BELLOWS):
         raise ValueError(f"{name}: expected shape ({n}, 9), got {a.shape}")

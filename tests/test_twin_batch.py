@@ -100,24 +100,33 @@ def test_bad_input_names_the_argument() -> None:
         TwinBatch(2, threads=0)
 
 
-def test_make_plant_gives_the_batch_forms_and_cc_rows_equal_single_cc_plants() -> None:
+@pytest.mark.parametrize("noise", [1e-3, 0.0], ids=["noisy", "noise-free"])
+def test_make_plant_gives_the_batch_forms_and_cc_rows_equal_single_cc_plants(noise: float) -> None:
+    """Both CCPlant paths (noisy, and the noise-free fast path of a learning loop): steps, a partial
+    reset and a settle, every row to the bit."""
     from bha.twin.cc_batch import CCBatch
     from bha.twin.cc_plant import CCPlant
     from bha.twin.plants import make_plant
 
     assert isinstance(make_plant("twin", seed=3, n=2, threads=1), TwinBatch)
-    cc = make_plant("cc", seed=3, n=3, q_noise_std=1e-3, x_noise_std=1e-3)
+    cc = make_plant("cc", seed=3, n=3, q_noise_std=noise, x_noise_std=noise)
     assert isinstance(cc, CCBatch) and cc.seeds == [3, 4, 5]
-    singles = [CCPlant(seed=3 + k, q_noise_std=1e-3, x_noise_std=1e-3) for k in range(3)]
+    singles = [CCPlant(seed=3 + k, q_noise_std=noise, x_noise_std=noise) for k in range(3)]
     cmds = _commands(6, 3, cc.q_home)  # a third outside the hulls: projected, saturated
     o = cc.reset()
     got, want = [np.stack([_cc_row(o, k) for k in range(3)])], [np.stack([_cc_row(s.reset()) for s in singles])]
-    for q in cmds:
-        o = cc.step(q)
+    for j, q in enumerate(cmds):
+        o = cc.settle(q, 2.0) if j == 4 else cc.step(q)
         got.append(np.stack([_cc_row(o, k) for k in range(3)]))
-        want.append(np.stack([_cc_row(s.step(q[k])) for k, s in enumerate(singles)]))
-    assert_same_bits(np.stack(got), np.stack(want))
-    assert np.stack(got)[:, :, -1].any()
+        want.append(np.stack([_cc_row(s.settle(q[k], 2.0) if j == 4 else s.step(q[k])) for k, s in enumerate(singles)]))
+        if j == 2:
+            o = cc.reset([2, 0])
+            got.append(np.stack([_cc_row(o, k) for k in range(2)]))
+            want.append(np.stack([_cc_row(singles[k].reset()) for k in (0, 2)]))
+    assert_same_bits(np.concatenate(got), np.concatenate(want))
+    assert np.concatenate(got)[:, -1].any()
+    with pytest.raises(ValueError, match="^seconds:"):
+        cc.settle(cmds[0], -1.0)
     with pytest.raises(ValueError, match="^n:"):
         make_plant("cc", n=0)
     with pytest.raises(ValueError, match="^plant:"):
