@@ -425,14 +425,19 @@ class TwinPlant:
 
     def _advance(self, ticks: int, q_star: NDArray[np.float64] | None, setpoint: NDArray[np.float64] | None = None) -> None:
         """``ticks`` ticks of this plant's own simulation (closed loop on q_star, or open loop on setpoint)."""
-        m, d, nstep = self.model, self.data, self._nstep
-        loop = _Ticks(self, lambda: d.sensordata, d.ctrl, lambda: mujoco.mj_step(m, d, nstep=nstep), self.controller.state, self._chambers)
+        d = self.data
+        loop = _Ticks(self, lambda: d.sensordata, d.ctrl, self._physics, self.controller.state, self._chambers)
         noise = self._tick_noise(ticks, self._rng) if setpoint is None else np.zeros((0, N_BELLOWS))
         try:
             loop.run(ticks, q_star, noise, setpoint)
         finally:
             self._chambers = loop.chambers
         self._check_stable()
+
+    def _physics(self) -> None:
+        """One controller tick of physics. A method rather than a lambda so that a benchmark can time the
+        physics apart from the Python around it (benchmarks/batch.py, per-tick Python cost)."""
+        mujoco.mj_step(self.model, self.data, nstep=self._nstep)
 
     def _run(self, ticks: int) -> None:
         self._advance(ticks, self._q_star)

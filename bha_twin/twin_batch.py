@@ -222,12 +222,12 @@ class TwinBatch:
 
     def _advance(self, ticks: int, q_star: NDArray[np.float64] | None, setpoint: NDArray[np.float64] | None) -> None:
         """``ticks`` ticks of every twin: one physics call per tick for all N."""
-        p, b, nstep = self.template, self._batch, self.template._nstep
+        p, b = self.template, self._batch
         if setpoint is None:  # each twin's noise from its own generator, in the single plant's shapes
             noise = np.stack([p._tick_noise(ticks, r) for r in self._rngs], axis=1)  # (ticks, N, 9)
         else:
             noise = np.zeros((0, N_BELLOWS))
-        loop = _Ticks(p, lambda: self._sd, self._ctrl, lambda: b.step(nstep=nstep), self._cstate, self._chambers)
+        loop = _Ticks(p, lambda: self._sd, self._ctrl, self._physics, self._cstate, self._chambers)
         try:
             loop.run(ticks, q_star, noise, setpoint)
         finally:
@@ -235,6 +235,10 @@ class TwinBatch:
         bad = np.flatnonzero(b.warning[:, :, 1].any(axis=1) | ~np.isfinite(b.bind("qpos")).all(axis=1))
         if bad.size:
             raise TwinInstabilityError(f"twins {bad.tolist()}: MuJoCo simulation unstable (warnings or NaN/inf in the state)")
+
+    def _physics(self) -> None:
+        """One controller tick of physics for all N (a method: benchmarks/batch.py times it, as TwinPlant's)."""
+        self._batch.step(nstep=self.template._nstep)
 
     def _observe(self, ids: NDArray[np.intp] | None) -> BatchObservation:
         """Read twins ``ids`` (default all), each drawing its observation noise as TwinPlant._observe does."""
