@@ -14,6 +14,10 @@ the same actions:
 Rates are process CPU time (the loops are single-threaded), the fastest of 3 repeats (bench_twin's
 convention: the least disturbed by other jobs); ``*_wall`` gives the wall-time rate of the fastest
 repeat. Needs the ``gym`` extra.
+
+``vector``, ``vector_single``, ``vector_ratio``, ``vector_ratio_8_twin``, ``vector_meets_target``: the
+native vector env (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``) against N single
+envs for N = 1, 2, 8, 32, in wall time (benchmarks/vector.py says how).
 """
 
 from __future__ import annotations
@@ -90,10 +94,14 @@ def bench_plant(plant: str, samples: int, seed: int = 0) -> dict[str, Any]:
     return out
 
 
-def bench_env(samples: int = 2000, seed: int = 0) -> dict[str, Any]:
-    """Both plants; see the module docstring."""
+def bench_env(samples: int = 2000, seed: int = 0, vector_steps: dict[str, int] | None = None) -> dict[str, Any]:
+    """Both plants, then the native vector env (benchmarks/vector.py, ``vector_steps`` per plant); see
+    the module docstrings."""
+    from benchmarks.vector import bench_vector
+
     res: dict[str, Any] = {p: bench_plant(p, samples, seed) for p in PLANTS}
     res["cc_to_twin_env_steps"] = res["cc"]["env_steps_per_s"] / res["twin"]["env_steps_per_s"]
     res["samples"] = samples
     res["timing"] = "process CPU time of single-threaded loops, fastest of 3 (= wall time on a dedicated core); *_wall: wall time"
+    res.update(bench_vector(vector_steps, seed))
     return res

@@ -120,7 +120,7 @@ class BHAReachVectorEnv(VectorEnv):
         truncated = np.zeros(self.num_envs, dtype=bool) if self.max_episode_steps is None else self._steps >= self.max_episode_steps
         reward[restart], terminated[restart], truncated[restart] = 0.0, False, False
         self._ended = terminated | truncated
-        return self._observation(obs), reward, terminated, truncated, self._infos(obs)
+        return self._observation(obs), reward, terminated, truncated, self._infos(obs, distance)
 
     def compute_reward(self, achieved_goal: ArrayLike, desired_goal: ArrayLike, info: Any = None) -> NDArray[np.float64] | float:
         return self.spec_env.compute_reward(achieved_goal, desired_goal, info)
@@ -158,8 +158,8 @@ class BHAReachVectorEnv(VectorEnv):
         parts = [obs.q] + ([obs.pressure] if self.spec_env.plant_name == "twin" else [])
         return {"observation": np.concatenate(parts, axis=1), "achieved_goal": obs.x.copy(), "desired_goal": self._targets.copy()}
 
-    def _infos(self, obs: Any) -> dict[str, Any]:
-        d = self._distance(obs)
+    def _infos(self, obs: Any, distance: NDArray[np.float64] | None = None) -> dict[str, Any]:
+        d = self._distance(obs) if distance is None else distance  # step computed it already: once per step
         out = {"distance": d, "is_success": d < self.tolerance, "saturated": np.asarray(obs.saturated, dtype=bool), "time": np.asarray(obs.t, dtype=np.float64)}
         mask = np.ones(self.num_envs, dtype=bool)  # Gymnasium's vector info layout: every env reports every key
         return {**out, **{f"_{k}": mask.copy() for k in list(out)}}

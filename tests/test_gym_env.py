@@ -307,11 +307,18 @@ def test_env_baseline_command(capsys):
 def test_bench_env_measures_both_plants():
     from benchmarks.env import bench_env
 
-    r = bench_env(samples=40)
+    r = bench_env(samples=40, vector_steps={"twin": 1, "cc": 2})
     for plant in ("twin", "cc"):
         assert r[plant]["env_steps_per_s"] > 0 and r[plant]["plant_steps_per_s"] > 0
         assert r[plant]["ratio_env_to_plant"] == pytest.approx(r[plant]["env_steps_per_s"] / r[plant]["plant_steps_per_s"])
+        # the native vector env against N single envs (benchmarks/vector.py): the issue-22 contract's keys
+        for n in ("1", "2", "8", "32"):
+            v, s = r["vector"][plant][n], r["vector_single"][plant][n]
+            assert all(isinstance(x, float) and np.isfinite(x) and x > 0 for x in (v, s))
+            assert r["vector_ratio"][plant][n] == pytest.approx(v / s)
     assert r["twin"]["real_time_factor"] == pytest.approx(0.2 * r["twin"]["env_steps_per_s"])
+    assert r["vector_ratio_8_twin"] == r["vector_ratio"]["twin"]["8"] and r["vector_target_ratio_8_twin"] == 1.8
+    assert r["vector_meets_target"] == (r["vector_ratio_8_twin"] >= 1.8)
 
 
 def test_shipped_baseline_learners_are_the_documented_runs():
