@@ -76,6 +76,21 @@ def _timed(body: Callable[[], None], clocks: list[_PhysicsClock]) -> tuple[float
     return time.perf_counter() - t0, sum(c.seconds for c in clocks)
 
 
+def recorded_motion(batch: Any, cmds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """An untimed pass of a TwinBatch from its reset over ``cmds`` (steps, N, 9): the integration state
+    after the reset (N, nstate) and the controls of every physics step (N, steps x ticks x nstep, nu),
+    which replayed from that state by ``Batch.rollout`` give the batch's motion to the bit (tested)."""
+    batch.reset()
+    start = batch._batch.state.copy()
+    recorder = _PhysicsClock(batch, record=lambda: batch._ctrl.copy())
+    try:
+        for q in cmds:
+            batch.step(q)
+    finally:
+        batch._physics = recorder.inner
+    return start, np.repeat(np.stack(recorder.controls, axis=1), batch.template._nstep, axis=1)
+
+
 def _twin_row(n: int, samples: int) -> dict[str, Any]:
     from mujoco import batch as mj_batch
 
@@ -84,14 +99,7 @@ def _twin_row(n: int, samples: int) -> dict[str, Any]:
     batch = make_plant("twin", seed=0, n=n)
     singles = [make_plant("twin", seed=k) for k in range(n)]
     cmds = batch.q_home + np.random.default_rng(0).uniform(-0.03, 0.03, (samples, n, 9))
-    # untimed pass: the state after the reset and every tick's controls, for the raw replay
-    batch.reset()
-    start = batch._batch.state.copy()
-    recorder = _PhysicsClock(batch, record=lambda: batch._ctrl.copy())
-    for q in cmds:
-        batch.step(q)
-    batch._physics = recorder.inner
-    controls = np.repeat(np.stack(recorder.controls, axis=1), batch.template._nstep, axis=1)  # (N, physics steps, nu)
+    start, controls = recorded_motion(batch, cmds)
     raw = mj_batch.Batch(batch.model, nsim=n, nthread=batch._batch.nthread, persistent=True)
     clock, clocks = _PhysicsClock(batch), [_PhysicsClock(p) for p in singles]
 

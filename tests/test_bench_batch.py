@@ -43,3 +43,23 @@ def test_physics_clock_counts_the_physics_and_leaves_the_numbers_alone():
     a, b = timed.step(q), plain.step(q)
     assert np.array_equal(a.q, b.q) and np.array_equal(a.x, b.x)
     assert len(clock.controls) == timed.template._ticks and clock.seconds > 0
+
+
+def test_the_raw_replay_is_the_batch_motion_to_the_bit():
+    """ratio_to_raw's raw side: Batch.rollout of the recorded controls from the reset state ends where the
+    batch's own loop ended, bit for bit (the same motion, hence the same solver work)."""
+    import numpy as np
+    from mujoco import batch as mj_batch
+
+    from benchmarks.batch import recorded_motion
+    from bha.twin.twin_batch import TwinBatch
+
+    tb = TwinBatch(2, threads=2)
+    cmds = tb.q_home + np.random.default_rng(1).uniform(-0.03, 0.03, (3, 2, 9))
+    start, controls = recorded_motion(tb, cmds)
+    assert controls.shape == (2, 3 * tb.template._ticks * tb.template._nstep, tb.model.nu)
+    raw = mj_batch.Batch(tb.model, nsim=2, nthread=2, persistent=True)
+    raw.state[:] = start
+    raw.rollout(nstep=controls.shape[1], control=controls, record=())
+    assert np.array_equal(raw.state, tb._batch.state)
+    assert not np.array_equal(raw.state, start)
