@@ -24,6 +24,7 @@ Seeds: twin k draws its sensor noise from ``np.random.default_rng(seeds[k])``, b
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 
@@ -78,6 +79,9 @@ def batch_ids(ids: ArrayLike | None, n: int) -> NDArray[np.intp]:
 
 def batch_array(value: ArrayLike, name: str, n: int) -> NDArray[np.float64]:
     """An (n, 9) finite command array, or a ValueError naming ``name``."""
+    if (type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n, N_BELLOWS)
+            and math.isfinite(np.add.reduce(value, axis=None))):
+        return value  # a loop's float64 commands: all finite iff their sum is (else the full check names the entry)
     a = as_array(value, name, N_BELLOWS)
     if a.shape != (n, N_BELLOWS):
         raise ValueError(f"{name}: expected shape ({n}, 9), got {a.shape}")
@@ -241,12 +245,12 @@ class TwinBatch:
 
     def _advance(self, ticks: int, q_star: NDArray[np.float64] | None, setpoint: NDArray[np.float64] | None) -> None:
         """``ticks`` ticks of every twin: one physics call per tick for all N."""
-        b, nstep = self._batch, self.template._nstep
+        b = self._batch
         if setpoint is None:  # each twin's noise from its own generator, in the single plant's shapes
             noise = np.stack([m._tick_noise(ticks, r) for m, r in zip(self.members, self._rngs)], axis=1)  # (ticks, N, 9)
         else:
             noise = np.zeros((0, N_BELLOWS))
-        loop = _Ticks(self._ticking, lambda: self._sd, self._ctrl, lambda: b.step(nstep=nstep), self._cstate, self._chambers)
+        loop = _Ticks(self._ticking, lambda: self._sd, self._ctrl, self._physics, self._cstate, self._chambers)
         try:
             loop.run(ticks, q_star, noise, setpoint)
         finally:
@@ -254,6 +258,10 @@ class TwinBatch:
         bad = np.flatnonzero(b.warning[:, :, 1].any(axis=1) | ~np.isfinite(b.bind("qpos")).all(axis=1))
         if bad.size:
             raise TwinInstabilityError(f"twins {bad.tolist()}: MuJoCo simulation unstable (warnings or NaN/inf in the state)")
+
+    def _physics(self) -> None:
+        """One controller tick of physics for all N (a method: benchmarks/batch.py times it, as TwinPlant's)."""
+        self._batch.step(nstep=self.template._nstep)
 
     def _observe(self, ids: NDArray[np.intp] | None) -> BatchObservation:
         """Read twins ``ids`` (default all), each drawing its observation noise as TwinPlant._observe does."""
