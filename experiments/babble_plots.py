@@ -103,7 +103,7 @@ def plot_histograms(panels: dict[str, list[tuple[str, NDArray]]], trials: int, t
             a.remove()
         if grids and plant in grids:
             a3 = fig.add_subplot(len(panels), ncols, row * ncols + ncols, projection="3d")
-            draw_grid_3d(a3, *grids[plant], title=f"{who}: targets and reached, first trial")
+            draw_grid_3d(a3, *grids[plant], title=f"{who}: targets and reached" + (", first trial" if trials > 1 else ""))
     return P.save(fig, out, name)
 
 

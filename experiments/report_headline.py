@@ -4,7 +4,8 @@ finished folder's page can be rebuilt at any time (`bha report DIR`).
 
 One reader per kind of folder (config.json's ``kind``): goal-babbling runs (`bha babble`, and
 `bha reproduce sec4|main` per plant), Sec. II validations, nonstationary runs (the paper's claims),
-sweeps (a row per setting).
+sweeps (a row per setting); the one-shot commands (`bha evaluate`, `bha validate`, `bha render`) record
+their headline in metrics.json when they write it (bha.experiments.run_summary), and it is read back.
 """
 
 from __future__ import annotations
@@ -189,6 +190,12 @@ def _sweep(folder: Path, config: dict[str, Any]) -> Headline:
     return Headline(title_of(folder), f"{PLANT_COLUMNS.get(plant, plant)}; a row per setting, mean \u00b1 1 std over the seeds.", cols, rows)
 
 
+def _recorded(folder: Path, config: dict[str, Any]) -> Headline:
+    h = (_read(folder, "metrics.json") or {}).get("headline") or {}
+    rows = [Row(r["quantity"], r["paper"], r["goal"], r["values"], r.get("status") or {}) for r in h.get("rows", [])]
+    return Headline(title_of(folder), h.get("summary", f"a {config.get('kind')} run"), list(h.get("columns", [])), rows, h.get("note", ""))
+
+
 def headline(folder: str | Path) -> Headline:
     """The headline of a bha results folder (ValueError when its config.json is not bha's)."""
     from bha.experiments.engine.run_folder import read_marker
@@ -206,4 +213,6 @@ def headline(folder: str | Path) -> Headline:
         return _nonstationary(folder, config)
     if kind == "sweep":
         return _sweep(folder, config)
+    if kind in ("evaluate", "validate", "render"):
+        return _recorded(folder, config)
     return Headline(title_of(folder), f"a {kind} run", [], [])

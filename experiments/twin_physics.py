@@ -303,7 +303,7 @@ def cc_deviation_at(targets: NDArray[np.float64], config: ModelConfig, hold_s: f
 
 def uncertainty_band(output: str) -> dict:
     """``band_m``: [p05, p95] of ``output`` over the assumed parameters' ranges, from the shipped
-    models/uncertainty.json (``bha validate uncertainty --plant twin --out models``; its reduced protocol,
+    models/uncertainty.json (``bha validate uncertainty --plant twin --out DIR``: DIR/uncertainty_twin.json; its reduced protocol,
     whose nominal is ``band_nominal_m``); empty when the file is absent."""
     import json
 

@@ -68,24 +68,32 @@ def takes_model(validation: Callable[..., dict[str, Any]]) -> bool:
     return "model" in inspect.signature(validation).parameters
 
 
-def start_validation(config: dict[str, Any], out: Path | None, inputs: dict[str, Any]) -> dict[str, Any]:
-    """The input files' record (path, SHA-256), taken before the validation runs; with ``out``, config.json
-    (kind ``validate``: the options and the same record) written there first, as every run folder's."""
-    from bha.experiments.engine.run_folder import input_record, run_config
-    from bha.io import atomic_write_json
+def run_validation(config: dict[str, Any], out: Path | None = None) -> dict[str, Any]:
+    """Run the validation ``config`` names (validation, plant, quick, seed, noise, twin_params: what
+    `bha validate` takes) and return its result, naming its input files with their SHA-256 (taken before
+    the file is read). With ``out`` the call writes a run folder of its own (bha.experiments.run_summary):
+    config.json, the result as NAME_PLANT.json, the validation's plot, and report.md / report.html with its
+    key numbers (bha.experiments.validate_report)."""
+    from bha.experiments.engine.run_folder import input_record
 
+    inputs = {"twin_params": config.get("twin_params") or None}
     record = input_record(inputs)
-    if out is not None:
-        atomic_write_json(Path(out) / "config.json", {**run_config(config, "validate"), "inputs": record})
-    return record
+    options: dict[str, Any] = {"noise": True} if config.get("noise") else {}
+    if inputs["twin_params"]:
+        from bha.twin.twin_params import ModelConfig, load_params
 
-
-def finish_validation(result: dict[str, Any], config: dict[str, Any], out: Path | None, record: dict[str, Any]) -> dict[str, Any]:
-    """``result`` naming its input files (when any), written to ``out`` as NAME_PLANT.json."""
+        options["model"] = ModelConfig(params=load_params(str(inputs["twin_params"])))
+    validation = validations(config["plant"])[config["validation"]]
+    if out is None:
+        result = validation(quick=config["quick"], seed=config["seed"], **options)
+        return {**result, "inputs": record} if record else result
+    from bha.experiments.run_summary import one_run
+    from bha.experiments.validate_report import write_outputs
     from bha.io import atomic_write_json
 
-    if record:
-        result = {**result, "inputs": record}
-    if out is not None:
+    with one_run(out, config, "validate", inputs):
+        result = validation(quick=config["quick"], seed=config["seed"], out=Path(out), **options)
+        result = {**result, "inputs": record} if record else result
         atomic_write_json(Path(out) / f"{config['validation']}_{config['plant']}.json", result)
+        write_outputs(Path(out), config, result)
     return result

@@ -10,7 +10,10 @@
 8. input that would pass, then fail or lie (huge or non-numeric coordinates, wrong learners, names);
 9. Ray: an unreachable address is one line naming it; tasks declare their CPU and twins one thread
    (the runtime_env, the CPUs Ray assigns and the workers' errors in the report: tests/test_sweep_ray.py,
-   which owns the local Ray runtime).
+   which owns the local Ray runtime);
+10. the one-shot commands (`bha evaluate --out`, `bha validate --out`, `bha render`) write run folders
+    under the same rules: a folder of the user's is neither written into nor replaced, a finished one is
+    replaced only with --overwrite, a busy one is refused naming the writer.
 
 Tiny CC runs only; the table of every hostile case and its answer is docs/USAGE.md, "Hostile input".
 """
@@ -671,3 +674,58 @@ def test_a_second_bha_run_into_a_busy_folder_exits_2_within_5_s_naming_the_first
     assert first.returncode == 0, stderr
     assert json.loads(stdout)["trials"][0]["samples"][-1] == 12000
     assert json.loads((out / "results.json").read_text())["trials"][0]["samples"][-1] == 12000
+
+
+# ---- 10. the one-shot commands' run folders -----------------------------------------------------------
+def _env_without_gl() -> dict[str, str]:
+    return {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}  # render picks its backend
+
+
+def _one_shot(kind: str) -> list[str]:
+    from bha import models
+
+    return {"evaluate": ["evaluate", str(models.path("baseline_cc.npz")), "--plant", "cc", "--json"],
+            "validate": ["validate", "fig3", "--plant", "cc", "--quick", "--json"],
+            "render": ["render", "posture", "--quick", "--json"]}[kind]
+
+
+@pytest.mark.parametrize("kind", ["evaluate", "validate", "render"])
+def test_a_one_shot_command_neither_writes_into_nor_replaces_a_folder_of_the_users(tmp_path, kind):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "thesis.txt").write_text("years of work")
+    (mine / "fig3_cc.png").write_bytes(b"my own figure")  # a name bha writes: still not bha's
+    (mine / "config.json").write_text('{"mine": true}')
+    before = _tree(mine)
+    _one_line_error(_bha([*_one_shot(kind), "--out", str(mine)], env=_env_without_gl()), "--out", "already holds files", "--overwrite")
+    _one_line_error(_bha([*_one_shot(kind), "--out", str(mine), "--overwrite"], env=_env_without_gl()), "--overwrite", "not a bha run folder")
+    assert _tree(mine) == before
+
+
+@pytest.mark.parametrize("kind", ["evaluate", "validate", "render"])
+def test_a_one_shot_commands_folder_is_bhas_replaced_only_with_overwrite_and_never_with_a_users_file(tmp_path, kind):
+    out = tmp_path / "out"
+    r = _bha([*_one_shot(kind), "--out", str(out)], env=_env_without_gl())
+    assert r.returncode == 0, r.stderr
+    assert rf.read_marker(out)["kind"] == kind and (out / "report.html").is_file() and not rf.foreign_files(out)
+    assert not [p for p in out.rglob("*") if p.name.endswith(".tmp")]  # every file atomic, no temporary left
+    first = _tree(out)
+    _one_line_error(_bha([*_one_shot(kind), "--out", str(out)], env=_env_without_gl()), "--out", "already holds files")
+    assert _tree(out) == first
+    with rf.run_lock(out):  # a call writing there now
+        _one_line_error(_bha([*_one_shot(kind), "--out", str(out), "--overwrite"], env=_env_without_gl()), "--out",
+                        "is being written by another bha run", f"pid {os.getpid()}")
+    r = _bha([*_one_shot(kind), "--out", str(out), "--overwrite"], env=_env_without_gl())
+    assert r.returncode == 0, r.stderr
+    assert not list(tmp_path.glob(".out.bha-replaced-*")) and (out / "report.html").is_file()
+    (out / "notes.txt").write_text("keep me")
+    before = _tree(out)
+    _one_line_error(_bha([*_one_shot(kind), "--out", str(out), "--overwrite"], env=_env_without_gl()), "--overwrite", "notes.txt",
+                    "bha did not write")
+    assert _tree(out) == before
+
+
+@pytest.mark.parametrize("kind", ["evaluate", "validate"])
+def test_overwrite_without_out_is_one_line(tmp_path, kind):
+    _one_line_error(_bha([*_one_shot(kind), "--overwrite"], cwd=tmp_path), "--overwrite: only with --out")
+    assert list(tmp_path.iterdir()) == []

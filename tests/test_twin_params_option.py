@@ -103,7 +103,9 @@ def test_validate_runs_on_the_file_s_twin_and_config_json_names_it_with_its_hash
 def test_validate_refuses_an_out_folder_whose_config_json_bha_did_not_write(tmp_path, capsys):
     (tmp_path / "config.json").write_text("{}")
     code, err, _ = _run(["validate", "pneumatics", "--out", str(tmp_path)], capsys)
-    assert code == 2 and len(err) == 1 and "--out: " in err[0] and "config.json" in err[0], err
+    assert code == 2 and len(err) == 1 and "--out: " in err[0] and "already holds files" in err[0], err
+    code, err, _ = _run(["validate", "pneumatics", "--out", str(tmp_path), "--overwrite"], capsys)
+    assert code == 2 and len(err) == 1 and "--overwrite: " in err[0] and "config.json with bha's" in err[0], err
     assert (tmp_path / "config.json").read_text() == "{}"
 
 

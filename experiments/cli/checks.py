@@ -415,10 +415,10 @@ def run_id(text: str) -> str:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def check_run_folder(folder: Path, arg: str, resume: bool, overwrite: bool) -> None:
+def check_run_folder(folder: Path, arg: str, resume: bool, overwrite: bool, resumable: bool = True) -> None:
     """The rule for run folders (bha.experiments.engine.run_folder): a folder that holds anything is refused
-    unless ``--resume`` (it must be a bha run folder) or ``--overwrite`` (it must be one whose every file
-    bha wrote, and not the current folder, one above it, the home folder or a root)."""
+    unless ``--resume`` (a bha run folder; ``resumable``: the command has one) or ``--overwrite`` (a bha run
+    folder whose every file bha wrote, and not the current folder, one above it, the home folder or a root)."""
     from bha.experiments.engine.run_folder import check_replaceable, check_unlocked, holds_files, read_marker
 
     folder = Path(folder)
@@ -442,7 +442,8 @@ def check_run_folder(folder: Path, arg: str, resume: bool, overwrite: bool) -> N
     elif overwrite:
         check_replaceable(folder)
     elif used:
-        raise ValueError(f"{arg}: {folder} already holds files; pass --resume to continue that run, --overwrite to replace it, or choose another folder")
+        hint = "pass --resume to continue that run, " if resumable else "pass "
+        raise ValueError(f"{arg}: {folder} already holds files; {hint}--overwrite to replace it, or choose another folder")
 
 
 def replacing_if(overwrite: bool, folder: Path):  # noqa: ANN201 - a context manager

@@ -5,9 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 from dataclasses import replace
+from pathlib import Path
 
 from bha.experiments.cli import checks as c
-from bha.experiments.render import KINDS, OPTIONS, RenderConfig, prepare_gl, render
+from bha.experiments.render import KINDS, OPTIONS, RenderConfig
+from bha.experiments.render_run import run_render
 
 
 _FLAGS = {"learner": "--learner", "samples": "--samples", "every": "--every", "n_targets": "--n-targets"}
@@ -23,7 +25,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=c.seed, default=0, help="seed of the twin's noise, the babbler and the target choice")
     parser.add_argument("--n-targets", type=c.positive_int, default=None,
                         help="grid: the first N of the 120 targets (default all); feedback: N random grid targets (default 4)")
-    parser.add_argument("--out", type=c.output_dir, default="results/render", help="folder for the mp4 (and png)")
+    parser.add_argument("--out", type=c.output_dir, default=None,
+                        help="run folder for the mp4, its still (png), report.md and report.html (default: results/render/KIND)")
+    c.add_run_folder_options(parser, resume=None)
     parser.add_argument("--quick", action="store_true", help="a few small frames (tests)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     c.add_twin_params_option(parser)
@@ -41,6 +45,11 @@ def check(args: argparse.Namespace) -> None:
     if args.kind != "posture":
         c.check_ranges()  # the target grid is derived on the CC plant
     config_from_args(args)
+    c.check_run_folder(c.check_output_dir(out_of(args)), "--out", resume=False, overwrite=args.overwrite, resumable=False)
+
+
+def out_of(args: argparse.Namespace) -> Path:
+    return args.out if args.out is not None else Path("results/render") / args.kind
 
 
 def config_from_args(args: argparse.Namespace) -> RenderConfig:
@@ -57,12 +66,12 @@ def config_from_args(args: argparse.Namespace) -> RenderConfig:
 
 
 def run(args: argparse.Namespace) -> int:
-    config = config_from_args(args)
-    backend = prepare_gl()
-    info = render(config, args.out)
-    info["gl_backend"] = backend
+    with c.replacing_if(args.overwrite, out_of(args)):
+        info = run_render(config_from_args(args), out_of(args))
     if args.json:
         print(json.dumps(info))
     else:
-        print(f"{info['frames']} frames ({backend}) in {info['wall_s']:.1f} s -> {info['video']}" + (f", {info['png']}" if "png" in info else ""))
+        backend = info["gl_backend"]
+        print(f"{info['frames']} frames ({backend}) in {info['wall_s']:.1f} s -> {info['video']}" + (f", {info['png']}" if "png" in info else "")
+              + f"\nreport: {out_of(args) / 'report.md'}")
     return 0

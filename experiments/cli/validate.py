@@ -7,7 +7,7 @@ import importlib.util
 
 from bha.experiments.cli import checks as cli_checks
 from bha.experiments.cli.output import print_result
-from bha.experiments.validate import finish_validation, start_validation, takes_model, validations
+from bha.experiments.validate import run_validation, takes_model, validations
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -16,7 +16,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quick", action="store_true", help="small, fast version (for tests)")
     parser.add_argument("--seed", type=cli_checks.seed, default=0, help="seed of the postures and of the plant's noise")
     parser.add_argument("--out", type=cli_checks.output_dir, default=None,
-                        help="folder for the plot, NAME_PLANT.json and config.json (default: print only)")
+                        help="run folder for the plot, NAME_PLANT.json, report.md and report.html (default: print only)")
+    cli_checks.add_run_folder_options(parser, resume=None)
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.add_argument("--noise", action="store_true", help="rest only: the closed loop holding postures with the default sensor noise")
     cli_checks.add_twin_params_option(parser)
@@ -35,21 +36,14 @@ def check(args: argparse.Namespace) -> None:
         runs_on = ", ".join(n for n, f in table.items() if takes_model(f))
         raise ValueError(f"--twin-params: validation {args.name!r} builds its own twins (it takes no parameter file; these do: {runs_on})")
     if args.out is not None:
-        from bha.experiments.engine.run_folder import read_marker
-
-        if (args.out / "config.json").exists() and (read_marker(args.out) or {}).get("kind") != "validate":
-            raise ValueError(f"--out: {args.out / 'config.json'} is not the config.json of a bha validation; choose another folder")
+        cli_checks.check_run_folder(args.out, "--out", resume=False, overwrite=args.overwrite, resumable=False)
+    elif args.overwrite:
+        raise ValueError("--overwrite: only with --out (without it nothing is written)")
 
 
 def run(args: argparse.Namespace) -> int:
     config = {"validation": args.name, "plant": args.plant, "quick": bool(args.quick), "seed": args.seed, "noise": bool(args.noise),
               "twin_params": str(args.twin_params or "")}
-    record = start_validation(config, args.out, {"twin_params": args.twin_params})
-    options = {"noise": True} if args.noise else {}
-    if args.twin_params is not None:
-        from bha.twin.twin_params import ModelConfig, load_params
-
-        options["model"] = ModelConfig(params=load_params(str(args.twin_params)))
-    result = validations(args.plant)[args.name](quick=args.quick, seed=args.seed, out=args.out, **options)
-    print_result(finish_validation(result, config, args.out, record), args.json)
+    with cli_checks.replacing_if(args.overwrite, args.out):
+        print_result(run_validation(config, args.out), args.json)
     return 0
