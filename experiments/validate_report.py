@@ -18,6 +18,13 @@ from bha.experiments import plots as P
 MAX_LIST = 6  # longer lists of numbers are raw data, not key numbers
 MAX_ROWS = 30
 _SKIP = {"plot", "inputs", "seed"}  # said elsewhere on the page (the figure, the provenance, the summary)
+_UNITS = ("mm", "cm", "m", "s", "deg", "bar")  # a key's unit suffix (D_m, std_cm, max_s), shown as [unit]
+
+
+def label(key: str) -> str:
+    """A result key as a quantity: 'std_cm' -> 'std [cm]', 'per_posture_D_m' -> 'per posture D [m]'."""
+    stem, _, unit = key.rpartition("_")
+    return f"{stem.replace('_', ' ')} [{unit}]" if stem and unit in _UNITS else key.replace("_", " ")
 
 
 def _number(v: Any) -> str | None:
@@ -41,9 +48,9 @@ def key_numbers(result: dict[str, Any]) -> list[tuple[str, str, str]]:
             continue
         paper = _number(result.get(f"paper_{key}")) or "\u2014"
         if isinstance(value, dict):
-            rows += [(f"{key}.{k}", "\u2014", text) for k, v in value.items() if (text := _number(v)) is not None]
+            rows += [(f"{label(key)}: {k.replace('_', ' ')}", "\u2014", text) for k, v in value.items() if (text := _number(v)) is not None]
         elif (text := _number(value)) is not None:
-            rows.append((key, paper, text))
+            rows.append((label(key), paper, text))
     return rows[:MAX_ROWS]
 
 

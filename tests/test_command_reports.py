@@ -28,7 +28,7 @@ COMMANDS = {
 EXPECTED = {
     "evaluate": (["errors.png"], [], ["mean E^X at T", "failure correlation C", "targets beyond the reach"], "evaluate"),
     "evaluate-feedback": (["errors.png"], [], ["mean E^X with feedback", "C with feedback", "diverged in feedback"], "evaluate"),
-    "validate": (["fig3_cc.png"], [], ["std_cm", "within_15pct"], "validate"),
+    "validate": (["fig3_cc.png"], [], ["std [cm]", "within 15pct"], "validate"),
     "render-grid": (["grid.png", "grid_3d.png"], ["grid.mp4"], ["frames", "mean E^X", "OpenGL backend"], "render"),
     "render-posture": (["posture.png"], ["posture.mp4"], ["frames", "postures"], "render"),
 }
