@@ -118,3 +118,14 @@ def test_evaluate_and_validate_without_out_write_nothing(tmp_path):
         r = subprocess.run([sys.executable, "-m", "bha.experiments.cli", *argv, "--json"], cwd=tmp_path, capture_output=True, text=True, timeout=120)
         assert r.returncode == 0 and json.loads(r.stdout)["n"], r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_render_page_loads_its_stills_and_its_video_in_a_browser(folders, tmp_path):
+    """The browser check of the main job's page (tests/test_report_html.py), on `bha render grid`'s page."""
+    from test_report_html import _browser, _loaded
+
+    browser = _browser()
+    got = _loaded(browser, folders["render-grid"] / "report.html", tmp_path)
+    assert len(got["images"]) == 2 and all(i["ok"] for i in got["images"]), got["images"]
+    assert [v["src"] for v in got["videos"]] == ["grid.mp4"] and all(v["error"] is None and v["width"] > 0 for v in got["videos"]), got["videos"]
+    assert got["headline"][0][:4] == ["quantity", "paper", "goal", "MuJoCo twin"] and any(r[0] == "frames" for r in got["headline"][1:])
