@@ -414,6 +414,11 @@ def _run_trials(config: TrialConfig, plant_factory: PlantFactory | None, out: Pa
     factory = plant_factory or plant_factory_for(config)
     if grid is None:
         grid = ts.grid
+    if resume and out is not None:  # a checkpoint that cannot be read is refused before the reach survey's work
+        from bha.experiments.engine.checkpoint import load_checkpoint
+
+        for i in range(config.trials):
+            load_checkpoint(out, trial_stem(config, i))
     reach = reachability(target_grid(grid), seed=config.seed, checked=ts if np.allclose(target_grid(grid), ts.targets, atol=1e-8) else None)
     if reach["count"]:
         import sys

@@ -487,7 +487,7 @@ def _hostile_cases(f: dict[str, Path], out: Path) -> list[tuple[list[str], list[
         (["sweep", f"babbling.sigma={many(0.001)}", f"babbling.radius={many(0.05)}", "--out", o], ["1000000 settings", "10000"], 10),
         (["sweep", "babbling.sigma=0.0025", "--seeds", "100001", "--out", o], ["--seeds: need an integer in 1..10^5"], 10),
         (["babble", "--samples", "1000000000", "--eval-every", "1", "--out", o], ["--eval-every: 1 gives more than 100000 evaluations"], 10),
-        ([*QUICK, "--resume", "--out", str(f["fifo_run"])], ["ckpt_t000000100.npz is not a regular file"], 30),
+        ([*QUICK, "--resume", "--out", str(f["fifo_run"])], ["ckpt_t000000100.npz is not a regular file"], 10),  # refused before the reach survey
         # 7. sweep values pass the flags' checks, before any run
         (["sweep", "trial.samples=0", "--out", o], ["trial.samples=0: samples: need an integer in 1..10^9"], 10),
         (["sweep", "trial.record_every=-5", "--out", o], ["trial.record_every=-5: record_every: need an integer in 0..10^9"], 10),
