@@ -4,8 +4,9 @@ of it, nothing in it imports them. Run from a checkout:
 
     python -m benchmarks NAME [--samples N] [--json]      # or: bha bench NAME [--samples N] [--json]
 
-NAME: cc, twin, learner, trial, env (env needs the gym extra), batch. Each module's docstring says what it
-measures and how; the README and docs/RESULTS.md hold the measured numbers with their dates.
+NAME: cc, twin, learner, trial, env (env needs the gym extra), batch, warp (the warp extra). Each module's
+docstring says what it measures and how; the README and docs/RESULTS.md hold the measured numbers with
+their dates.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ BENCHES: dict[str, str] = {
     "trial": "benchmarks.trial:bench_trial",
     "env": "benchmarks.env:bench_env",
     "batch": "benchmarks.batch:bench_batch",
+    "warp": "benchmarks.warp:bench_warp",
 }
 
 

@@ -18,6 +18,10 @@ Variants: ``set_plants({k: plant})`` runs twin k on another TwinPlant's paramete
 tick constants, bha.twin.twin_variants), still bit-identical to that single plant; BHAReach-v0's vector
 env uses it for domain randomisation.
 
+Backends: ``backend="mujoco"`` (default) steps the Batch on CPU threads, bit-identical to TwinPlant;
+``backend="warp"`` (or ``"warp:cpu"``, ``"warp:cuda:0"``) steps the same physics with MuJoCo Warp
+(bha.twin.warp_physics; the ``warp`` extra), float32, so within a tolerance of the default instead.
+
 Seeds: twin k draws its sensor noise from ``np.random.default_rng(seeds[k])``, by default
 ``seeds = [seed, seed + 1, ..., seed + n - 1]``: twin k is ``TwinPlant(seed=seeds[k])`` to the bit.
 """
@@ -97,6 +101,8 @@ class TwinBatch:
         seeds: (n,) explicit per-twin seeds.
         threads: threads of the physics (default: the cores this process may use); results do not
             depend on it.
+        backend: "mujoco" (CPU, bit-identical) or "warp" / "warp:DEVICE" (MuJoCo Warp on CUDA if present,
+            else Warp's CPU device, or on DEVICE; one model for all twins: no ``set_plants``).
         sample_period, noise, config, geometry, controller, model: as :class:`TwinPlant`'s.
     """
 
@@ -112,7 +118,10 @@ class TwinBatch:
         controller: ControllerParams = ControllerParams(),
         model: mujoco.MjModel | None = None,
         threads: int | None = None,
+        backend: str = "mujoco",
     ) -> None:
+        if not isinstance(backend, str) or backend.split(":", 1)[0] not in ("mujoco", "warp") or backend.startswith("mujoco:"):
+            raise ValueError(f"backend: need 'mujoco', 'warp' or 'warp:DEVICE', got {backend!r}")
         self.seeds = seeds_of(n, seed, seeds)
         self.n = len(self.seeds)
         if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 1):
@@ -130,6 +139,12 @@ class TwinBatch:
         self._sd = self._batch.bind("sensordata")  # one substep behind the state after a step, as with mj_step
         self._ctrl = self._batch.bind("ctrl")
         self._time = self._batch.bind("time")
+        self.backend, self._warp = backend, None
+        if backend.startswith("warp"):
+            from bha.twin.warp_physics import WarpPhysics  # lazily: mujoco_warp is an optional extra
+
+            self._warp = WarpPhysics(self._batch, self.model, p._nstep, backend.partition(":")[2] or None)
+            self._sd = self._warp.sensordata  # the tick code reads the device's sensors, copied each tick
         self._rngs = [np.random.default_rng(s) for s in self.seeds]
         zeros = np.zeros((self.n, N_BELLOWS))
         self._cstate = ControllerState(zeros.copy(), zeros.copy(), zeros.astype(bool), zeros.copy(), zeros.astype(bool))
@@ -152,6 +167,8 @@ class TwinBatch:
             k = int(self._ids([k])[0])
             if plant is not None:
                 check_member(self.template, plant)
+                if self._warp is not None:  # per-world model fields are not uploaded (one put_model)
+                    raise ValueError("set_plants: twins on other parameters need backend='mujoco'")
             self.members[k] = self.template if plant is None else plant
         if all(m is self.template for m in self.members):
             self._batch.set_models(None)
@@ -169,6 +186,8 @@ class TwinBatch:
         ids = self._ids(ids)
         p = self.template
         self._batch.reset(ids, keyframe=p._key)  # mj_resetDataKeyframe + mj_forward, per twin
+        if self._warp is not None:
+            self._warp.load(ids)
         sd, ctrl = self._sd[ids], self._ctrl[ids]
         for i, k in enumerate(ids):  # row by row: the single plant's shapes, so its numbers to the bit
             m = self.members[k]
@@ -234,7 +253,10 @@ class TwinBatch:
 
     def get_data(self, k: int) -> mujoco.MjData:
         """Twin k's whole MjData (a copy: to render it or pass it to any MuJoCo function)."""
-        return self._batch.get_data(int(k))
+        d = self._batch.get_data(int(k))
+        if self._warp is not None:  # the host rows hold the state only: derive the rest from it
+            mujoco.mj_forward(self.members[int(k)].model, d)
+        return d
 
     # ---- internals ------------------------------------------------------------------------------------
     def _ids(self, ids: ArrayLike | None) -> NDArray[np.intp]:
@@ -255,13 +277,17 @@ class TwinBatch:
             loop.run(ticks, q_star, noise, setpoint)
         finally:
             self._chambers = loop.chambers
-        bad = np.flatnonzero(b.warning[:, :, 1].any(axis=1) | ~np.isfinite(b.bind("qpos")).all(axis=1))
+        overflow = self._warp.store() if self._warp is not None else False  # the device state into b's rows
+        bad = np.flatnonzero(b.warning[:, :, 1].any(axis=1) | overflow | ~np.isfinite(b.bind("qpos")).all(axis=1))
         if bad.size:
             raise TwinInstabilityError(f"twins {bad.tolist()}: MuJoCo simulation unstable (warnings or NaN/inf in the state)")
 
     def _physics(self) -> None:
         """One controller tick of physics for all N (a method: benchmarks/batch.py times it, as TwinPlant's)."""
-        self._batch.step(nstep=self.template._nstep)
+        if self._warp is not None:
+            self._warp.step()
+        else:
+            self._batch.step(nstep=self.template._nstep)
 
     def _observe(self, ids: NDArray[np.intp] | None) -> BatchObservation:
         """Read twins ``ids`` (default all), each drawing its observation noise as TwinPlant._observe does."""

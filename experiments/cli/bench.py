@@ -14,7 +14,7 @@ from pathlib import Path
 
 from bha.experiments.cli import checks as c
 
-NAMES = ("batch", "cc", "env", "learner", "trial", "twin")
+NAMES = ("batch", "cc", "env", "learner", "trial", "twin", "warp")
 
 
 def checkout(start: Path | None = None) -> Path | None:
