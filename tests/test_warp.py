@@ -6,8 +6,9 @@ Tolerances. Warp computes in float32 (relative epsilon 1.2e-7), the default back
 - Raw physics, qpos after 50 steps (1 s) without a controller: 1e-5 (m or rad); measured 1.2e-6 for 3 worlds.
 - TwinBatch: 1e-5 m on the noise-free lengths and palm after 10 controller ticks (2 steps) and after a
   4 s open-loop hold at the supply pressures, which pushes twin 0's bellows onto their cubic end-stop
-  springs; measured at most 2.6e-7 m over 125 ticks (a few float32 steps of the palm's ~1 m coordinates:
-  the closed loop and the chambers damp the round-off instead of accumulating it). 1e-5 m leaves room for
+  springs; measured 1.2e-7, 2.1e-7, 1.4e-7 m (and at most 2.6e-7 m in a one-off 125-tick run): a few
+  float32 steps of the palm's coordinates, since the closed loop and the chambers damp the round-off
+  instead of accumulating it. 1e-5 m leaves room for
   other CPUs and summation orders and is still 100 times below the twin's 1 mm sensor noise, which is
   what a learner sees. Times are kept in float64 on the host: equal to the bit.
 The first run compiles Warp's kernels (minutes on 2 cores; cached in ~/.cache/warp after)."""
