@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from bha.twin._checks import as_array
 from bha.twin.geometry import N_BELLOWS, BHAGeometry
-from bha.twin.kinematics import forward, forward_one
+from bha.twin.kinematics import _forward_one, forward, forward_one
 from bha.twin.nonstationary import IDENTITY, PlantCondition
 from bha.twin.ranges import ActuationRanges
 from bha.learning.plant import Observation
@@ -136,12 +136,15 @@ class CCPlant:
             as_array(q_star, "q_star", N_BELLOWS)
         if self._drifting or self.q_noise_std > 0 or self.x_noise_std > 0:
             q, x, q_true, sat = self._observe(q_star)
-        else:  # the stationary, noise-free plant of a learning loop: _observe's 1-D path, inlined
-            q_true = self.ranges.project_one(q_star)
-            sat = q_true is not q_star  # outside some hull by more than its 1e-12 m tolerance
-            if not sat:
-                q_true = q_star.copy()
-            q, x = q_true, forward_one(q_true, self.geometry)
+        else:  # the stationary, noise-free plant of a learning loop: _observe's 1-D path, inlined, in floats
+            qf = self.ranges.project_one_floats(q_star)  # None: inside Q
+            sat = qf is not None  # outside some hull by more than its 1e-12 m tolerance
+            if sat:
+                q_true = np.array(qf)
+            else:
+                q_true, qf = q_star.copy(), q_star.tolist()
+            g = self.geometry
+            q, x = q_true, np.array(_forward_one(qf, g.bellow_radius, g.effector_offset))
         self.t += dt
         self.q_true = q_true
         return Observation(q=q, x=x, t=self.t, saturated=sat, extra={"q_true": q_true, "q_star": q_star})

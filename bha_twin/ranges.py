@@ -43,6 +43,7 @@ TABLE1_AFTER = {
     (1, 1, 1): (0.2538, 0.2654, 0.2388),
 }
 
+_sum = np.add.reduce  # ndarray.sum without its Python wrapper (one posture per sample)
 _TOL = 1e-12  # [m] slack of the half-space test; far below any physical length resolution
 
 
@@ -96,6 +97,10 @@ class SegmentHull:
         # The same as Python floats, for the facet test of one point (numpy's per-call cost exceeds the arithmetic).
         object.__setattr__(self, "_normals_list", self.normals.tolist())
         object.__setattr__(self, "_facet_rows", [(*n, o) for n, o in zip(self.normals.tolist(), self._offsets_tol.tolist())])
+        n_edges = len(ab)  # work buffers of _nearest_edge_point (its result is copied out: a call never sees another's)
+        object.__setattr__(self, "_work_s", np.empty(n_edges))
+        object.__setattr__(self, "_work_e", np.empty((n_edges, 3)))
+        object.__setattr__(self, "_work_d", np.empty((n_edges, 3)))
 
     def contains(self, l: NDArray[np.float64], tol: float = 1e-9) -> NDArray[np.bool_]:
         """(..., 3) lengths -> (...,) True where inside (with ``tol`` [m] slack)."""
@@ -111,19 +116,31 @@ class SegmentHull:
         """:meth:`project_one` of a point (3,) outside the hull, given its facet distances as floats
         (``worst`` = max(d) > tolerance): the most violated facet's projection in plain floats, else
         the nearest edge point."""
+        return np.array(self._project_outside_floats(l, l.tolist(), d, worst))
+
+    def _project_outside_floats(self, l: NDArray[np.float64], lf: list[float], d: list[float], worst: float) -> list[float]:
+        """:meth:`_project_outside` as 3 floats, given l also as floats ``lf`` (the plant's per-sample path
+        keeps the posture as floats from the projection to the kinematics: no array in between)."""
         n0, n1, n2 = self._normals_list[d.index(worst)]  # type: ignore[attr-defined]
-        l0, l1, l2 = l.tolist()
+        l0, l1, l2 = lf
         c0, c1, c2 = l0 - worst * n0, l1 - worst * n1, l2 - worst * n2
         for a, b, e, o in self._facet_rows:  # type: ignore[attr-defined]
             if a * c0 + b * c1 + e * c2 > o:
-                return self._nearest_edge_point(l)
-        return np.array((c0, c1, c2))
+                return self._nearest_edge_point(l).tolist()
+        return [c0, c1, c2]
 
     def _nearest_edge_point(self, l: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The nearest of the clamped projections of l (3,) onto every edge (covers the vertices)."""
-        s = np.minimum(np.maximum((self._edge_ab @ l - self._edge_a_ab) * self._edge_inv_ab2, 0.0), 1.0)  # type: ignore[attr-defined]
-        e = self.edge_a + s[:, None] * self._edge_ab  # type: ignore[attr-defined]
-        return e[int(((e - l) ** 2).sum(axis=1).argmin())]
+        """The nearest of the clamped projections of l (3,) onto every edge (covers the vertices).
+
+        The products stay numpy's (BLAS sums them in another order than Python would: other bits); the
+        rest runs in preallocated buffers, the same operations without the temporaries."""
+        s = np.matmul(self._edge_ab, l, out=self._work_s)  # type: ignore[attr-defined]
+        np.subtract(s, self._edge_a_ab, out=s)  # type: ignore[attr-defined]
+        np.multiply(s, self._edge_inv_ab2, out=s)  # type: ignore[attr-defined]
+        np.minimum(np.maximum(s, 0.0, out=s), 1.0, out=s)
+        e = np.add(self.edge_a, np.multiply(s[:, None], self._edge_ab, out=self._work_e), out=self._work_e)  # type: ignore[attr-defined]
+        sq = np.subtract(e, l, out=self._work_d)  # type: ignore[attr-defined]
+        return e[int(_sum(np.multiply(sq, sq, out=sq), axis=1).argmin())].copy()
 
     def project(self, l: NDArray[np.float64]) -> NDArray[np.float64]:
         """Exact Euclidean nearest point of the hull; (N, 3) -> (N, 3), inside points unchanged.
@@ -189,6 +206,8 @@ class ActuationRanges:
         object.__setattr__(self, "_facets", block.reshape(N_SEGMENTS * n_f, N_BELLOWS))
         object.__setattr__(self, "_offsets", offsets.reshape(-1))
         object.__setattr__(self, "_n_facets", n_f)
+        # per segment: its rows of the system (the padding excluded), its hull, its first length
+        object.__setattr__(self, "_segment_rows", tuple((i * n_f, i * n_f + len(h.offsets), h, 3 * i) for i, h in enumerate(hulls)))
 
     @property
     def hulls(self) -> tuple[SegmentHull, SegmentHull, SegmentHull]:
@@ -249,16 +268,21 @@ class ActuationRanges:
     def project_one(self, q: NDArray[np.float64]) -> NDArray[np.float64]:
         """:meth:`project` for one finite posture (9,), unchecked: one product tests all facets and
         only segments outside their hull are projected. Returns ``q`` itself (no copy) when q is in Q."""
+        out = self.project_one_floats(q)
+        return q if out is None else np.array(out)
+
+    def project_one_floats(self, q: NDArray[np.float64]) -> list[float] | None:
+        """:meth:`project_one` as 9 floats, or None when q is in Q (a plant's per-sample path goes on to the
+        kinematics in floats)."""
         d = (self._facets @ q - self._offsets).tolist()  # type: ignore[attr-defined]
-        nf = self._n_facets  # type: ignore[attr-defined]
-        out = q
-        for i, h in enumerate(self.hulls):
-            row = d[i * nf : i * nf + len(h.offsets)]
+        out = None
+        for a, b, h, j in self._segment_rows:  # type: ignore[attr-defined]
+            row = d[a:b]
             worst = max(row)
             if worst > _TOL:
-                if out is q:
-                    out = q.copy()
-                out[3 * i : 3 * i + 3] = h._project_outside(q[3 * i : 3 * i + 3], row, worst)
+                if out is None:
+                    out = q.tolist()
+                out[j : j + 3] = h._project_outside_floats(q[j : j + 3], out[j : j + 3], row, worst)
         return out
 
     def bounds(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
