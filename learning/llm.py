@@ -111,6 +111,7 @@ class LocalLinearMap:
         self._Rz, self._Rr = self._R2[0, :ni], self._R2[0, ni]  # (n_in, K) r_k z_k, (K,) r_k: contiguous
         self._Rf, self._Rrow = self._R2f[0], self._R2f[0:1]  # vec(rows) (w K,) and as a (1, w K) row
         self._psi2 = np.zeros((2, ni, 1))  # work: the two inputs / d as columns
+        self._x0, self._x1 = self._psi2[0, :, 0], self._psi2[1, :, 0]  # each input's column
         self._n2 = np.zeros((2, 1))  # work: the two soft-max normalisers, then their inverses
         self._R2r = self._R2[:, ni]  # (2, K) r per input
         self._R2r3 = self._R2r[:, None, :]  # the same as (2, 1, K), to scale z
@@ -120,7 +121,7 @@ class LocalLinearMap:
     # Work buffers and views into them (made by _set_size). A copy or pickle must not carry them:
     # copy.deepcopy copies every array on its own, so the views would no longer see their buffers.
     _WORK = ("_PTd", "_zT2", "_sq2", "_s2", "_R2", "_R2f", "_zT", "_sq", "_s", "_Rz", "_Rr", "_Rf", "_Rrow",
-             "_psi2", "_n2", "_R2r", "_R2r3", "_R2z", "_T")
+             "_psi2", "_x0", "_x1", "_n2", "_R2r", "_R2r3", "_R2z", "_T")
 
     def __getstate__(self) -> dict[str, object]:
         return {k: v for k, v in self.__dict__.items() if k not in self._WORK}
@@ -317,13 +318,13 @@ class LocalLinearMap:
         inputs: the responsibilities of ``psi_next`` depend only on the prototypes, which the update
         leaves unchanged unless it inserts one (then it falls back to the two calls).
         """
-        x = self._psi2
-        x[0, :, 0], x[1, :, 0] = psi, psi_next
-        z = np.subtract(np.multiply(x, self._inv_d, out=x), self._PTd, out=self._zT2)  # (2, n_in, K)
+        np.multiply(psi, self._inv_d, out=self._x0)  # the two inputs / d, straight into their columns
+        np.multiply(psi_next, self._inv_d, out=self._x1)
+        z = np.subtract(self._psi2, self._PTd, out=self._zT2)  # (2, n_in, K)
         s = np.matmul(self._minus_ones, np.multiply(z, z, out=self._sq2), out=self._s2)  # (2, K): -||z_k||^2
         b = np.exp(s, out=s)
         n = _sum(b, axis=1, keepdims=True, out=self._n2)
-        n0, n1 = n.ravel().tolist()
+        (n0,), (n1,) = n.tolist()
         if _max(self._s) <= _EXP_MINUS_ONE or not (n0 > _TINY and n1 > _TINY):  # insertion or underflow: one at a time
             self.update_unchecked(psi, q, weight, rate)
             return self.predict_unchecked(psi_next)
