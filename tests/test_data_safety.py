@@ -292,6 +292,13 @@ def test_runs_killed_at_random_points_leave_only_files_that_parse(tmp_path, unin
             if kills >= 3:
                 break
             out = tmp_path / f"run{attempt + 1}"
+    if not finished:  # every start repeats the reach survey (~8 s of a ~10 s run, not checkpointed), so the
+        # seeded kills can all land before the next checkpoint on a slower machine: the last resume runs to its end
+        r = _bha([*KILLED, "--out", str(out), "--resume"])
+        assert r.returncode == 0, r.stderr
+        assert_same_bits(_numbers(out), uninterrupted["numbers"])
+        assert sorted(_check_files(out)) == sorted(uninterrupted["files"])
+        finished += 1
     assert kills >= 3 and finished >= 1, (kills, finished)
 
 
