@@ -13,7 +13,6 @@ over their trials; RL rows are one seed each. Robot time is the budget at the pa
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 from typing import Any
@@ -31,12 +30,14 @@ def _stats(values: list[float]) -> dict[str, float]:
 
 def babble_rows(label: str, folder: Path) -> list[dict[str, Any]]:
     """Two rows (feedforward, + feedback) of one babble results folder."""
-    config = json.loads((folder / "config.json").read_text())
-    trials = json.loads((folder / "results.json").read_text())["trials"]
+    from bha.io import load_input_npz, read_input_json  # bounded, never blocking, never a pickle
+
+    config = read_input_json(folder / "config.json")
+    trials = read_input_json(folder / "results.json")["trials"]
     samples = int(config["samples"])
     ff_success, fb_success = [], []
     for t in trials:
-        errors = np.load(folder / f"{Path(t['learner']).stem}_result.npz")["errors"][-1]
+        errors = load_input_npz(folder / f"{Path(t['learner']).stem}_result.npz")["errors"][-1]
         ff_success.append(float(np.mean(errors < SUCCESS_M)))
         fb_success.append(float(np.mean(np.asarray(t["feedback"]["errors_m"]) < SUCCESS_M)))
     ff = {"mean_m": _stats([t["mean_m"][-1] for t in trials]), "success_rate": _stats(ff_success),
@@ -47,7 +48,9 @@ def babble_rows(label: str, folder: Path) -> list[dict[str, Any]]:
 
 
 def rl_row(path: Path) -> dict[str, Any]:
-    r = json.loads(path.read_text())
+    from bha.io import read_input_json
+
+    r = read_input_json(path)
     one = lambda v: {"mean": float(v), "std": 0.0, "n": 1}  # noqa: E731 - one seed
     return {"learner": {"sac-her": "SAC + HER", "ppo": "PPO"}.get(r["algo"], r["algo"]), "samples": int(r["steps"]),
             "mean_m": one(r["final_mean_m"]), "success_rate": one(r["success_rate"]),
@@ -70,7 +73,9 @@ def table(rows: list[dict[str, Any]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m studies.rl_comparison", description=__doc__.splitlines()[0])
+    from bha.experiments.cli.checks import Parser
+
+    parser = Parser(prog="python -m studies.rl_comparison", description=__doc__.splitlines()[0])
     parser.add_argument("--babble", nargs="*", default=[], metavar="LABEL=DIR", help="bha babble results folders")
     parser.add_argument("--rl", nargs="*", default=[], type=Path, metavar="FILE.json", help="benchmarks.rl_reach results")
     parser.add_argument("--json", action="store_true", help="print the rows as JSON instead of the table")
@@ -80,11 +85,17 @@ def main(argv: list[str] | None = None) -> int:
         label, sep, folder = item.partition("=")
         if not sep or not Path(folder, "results.json").is_file():
             parser.error(f"--babble: {item!r} is not LABEL=DIR of a finished bha babble run")
-        rows += babble_rows(label, Path(folder))
+        try:
+            rows += babble_rows(label, Path(folder))
+        except (ValueError, KeyError, TypeError, IndexError) as exc:  # a damaged or foreign folder: named in one line
+            parser.error(f"--babble: {folder} is not a finished bha babble run ({type(exc).__name__}: {exc})")
     for path in args.rl:
         if not path.is_file():
             parser.error(f"--rl: {path}: no such file")
-        rows.append(rl_row(path))
+        try:
+            rows.append(rl_row(path))
+        except (ValueError, KeyError, TypeError) as exc:
+            parser.error(f"--rl: {path} is not a benchmarks.rl_reach result ({type(exc).__name__}: {exc})")
     print(json.dumps(rows, indent=1) if args.json else table(rows))
     return 0
 

@@ -28,3 +28,18 @@ def test_rows_count_success_from_per_target_errors(tmp_path):
     text = table([ff, fb, rl_row(rl)])
     assert "| 9000 (0.5 h) | SAC + HER | 1 | 4.18 cm | 7 % | 3.73 cm |" in text
     assert "| 300 (0.0 h) | paper + feedback | 2 |" in text
+
+
+def test_a_damaged_run_is_named_in_one_line_exit_2(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    (tmp_path / "config.json").write_text(json.dumps({"samples": 9000}))
+    (tmp_path / "results.json").write_text(json.dumps({"trials": [{"learner": "trial_0_seed0.npz"}]}))  # no result npz
+    (tmp_path / "rl.json").write_text("[1")
+    root = Path(__file__).resolve().parents[1]
+    for argv, culprit in ((["--babble", f"a={tmp_path}"], f"--babble: {tmp_path}"), (["--rl", str(tmp_path / "rl.json")], "--rl: ")):
+        r = subprocess.run([sys.executable, "-m", "studies.rl_comparison", *argv], cwd=root, capture_output=True, text=True, timeout=60)
+        lines = r.stderr.strip().splitlines()
+        assert r.returncode == 2 and len(lines) == 1 and culprit in lines[0] and "Traceback" not in r.stderr, r.stderr
